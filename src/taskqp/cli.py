@@ -1,0 +1,198 @@
+"""Command line: a thin layer over the Python API.
+
+    taskqp run [SCENARIO] [--tasks FILE] [--solver NAME] [--dt S] [--duration S] [--out DIR]
+               [--view]
+    taskqp compare [SCENARIO] --tasks A B ... [--out DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+from typing import Any, Sequence
+
+from .errors import TaskqpError
+
+DEFAULT_SCENARIO = "paper_iiwa14"
+DEFAULT_TASKS = "qp"
+
+
+def _positive(name: str):  # type: ignore[no-untyped-def]
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} = {text!r}: expected a number of seconds")
+        if not (v > 0 and v < float("inf")):
+            raise argparse.ArgumentTypeError(f"{name} = {text!r}: expected a positive number "
+                                             "of seconds")
+        return v
+    return parse
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="taskqp", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    run = sub.add_parser("run", help="simulate one stack in one scenario")
+    run.add_argument("scenario", nargs="?", default=DEFAULT_SCENARIO,
+                     help=f"scenario name or file (default {DEFAULT_SCENARIO})")
+    run.add_argument("--tasks", default=DEFAULT_TASKS,
+                     help=f"task stack name or file (default {DEFAULT_TASKS})")
+    run.add_argument("--solver", help="QP solver: proxqp (default), osqp, daqp, ...")
+    run.add_argument("--dt", type=_positive("--dt"), help="control period [s]")
+    run.add_argument("--duration", type=_positive("--duration"), help="run length [s]")
+    run.add_argument("--out", default="out", help="output folder (default out/)")
+    run.add_argument("--view", action="store_true", help="also stream live to a Rerun viewer")
+    run.add_argument("--no-recording", action="store_true", help="write metrics.json only")
+    cmp_ = sub.add_parser("compare", help="run several stacks and compare them")
+    cmp_.add_argument("scenario", nargs="?", default=DEFAULT_SCENARIO)
+    cmp_.add_argument("--tasks", nargs="+", required=True, help="stack names or files")
+    cmp_.add_argument("--dt", type=_positive("--dt"))
+    cmp_.add_argument("--duration", type=_positive("--duration"))
+    cmp_.add_argument("--out", default="out/compare")
+    sub.add_parser("list", help="list scenarios, task stacks, robots and solvers")
+    return p
+
+
+def _write_json(path: Path, data: Any) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(data, indent=2) + "\n")
+    os.replace(tmp, path)
+
+
+def _mm(v: float) -> str:
+    return f"{1e3 * v:7.2f} mm"
+
+
+def summary(m: dict[str, Any]) -> str:
+    te, jl, ct = m["tracking_error"], m["joint_limits"], m["cycle_time_us"]
+    act = m["activation"]["first_time"]
+    lines = [
+        f"{m['scenario']} / {m['stack']}  (mode {m['mode']}, solver {m['solver']}, "
+        f"dt {m['dt'] * 1e3:g} ms, {m['steps']} steps)",
+        f"  tracking error   max {_mm(te['max'])}   rms {_mm(te['rms'])}   final {_mm(te['final'])}",
+        "                   before the first activation"
+        + (f" (t = {act:.3f} s)" if act is not None else " (never)")
+        + f": max {_mm(te['max_before_activation'])}",
+        f"  {'obstacle':<16} {'min S':>8} {'min clearance':>15}   collisions",
+    ]
+    for o in m["obstacles"]:
+        iv = o["collision_intervals"]
+        col = ", ".join(f"{a:.3f}-{b:.3f} s" for a, b in iv) if iv else "none"
+        lines.append(f"  {o['name']:<16} {o['min_pseudo_distance']:8.3f} "
+                     f"{_mm(o['min_clearance']):>15}   {col}")
+    lines += [
+        f"  joint limits     position excess {jl['max_position_excess']:.4f} rad   "
+        f"velocity up to {jl['max_velocity_ratio']:.2f} x limit   "
+        f"max accel {m['max_joint_acceleration']:.0f} rad/s^2",
+        f"  cycle time       median {ct['median']:.0f} us   p99 {ct['p99']:.0f} us   "
+        f"infeasible cycles {m['infeasible_cycles']}",
+        f"  collided         {'YES' if m['collided'] else 'no'}",
+    ]
+    return "\n".join(lines)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from . import load_scenario, load_stack, simulate
+    from .recording import Recorder
+
+    sc = load_scenario(args.scenario, dt=args.dt, duration=args.duration)
+    st = load_stack(args.tasks, sc, solver=args.solver)
+    out = Path(args.out)
+    rrd = out / "recording.rrd"
+    rec = None
+    tmp_rrd = out / ".recording.rrd.tmp"
+    if not args.no_recording or args.view:
+        rec = Recorder(None if args.no_recording else tmp_rrd, sc.name, st.name, live=args.view)
+    print(f"taskqp: running {sc.name} with {st.name} ({sc.steps} cycles)", file=sys.stderr)
+    res = simulate(sc, st, on_chunk=rec.chunk if rec else None, progress=sys.stderr.isatty())
+    if rec is not None:
+        rec.close()
+        if not args.no_recording:
+            os.replace(tmp_rrd, rrd)
+    _write_json(out / "metrics.json", res.metrics)
+    print(summary(res.metrics))
+    wrote = [str(out / "metrics.json")] + ([] if args.no_recording else [str(rrd)])
+    print(f"  wrote            {', '.join(wrote)}")
+    if not args.no_recording:
+        print(f"  view with        rerun {rrd}")
+    return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from . import load_scenario, load_stack, simulate
+    from .plots import compare_figure
+
+    sc = load_scenario(args.scenario, dt=args.dt, duration=args.duration)
+    results = []
+    for name in args.tasks:
+        st = load_stack(name, sc)
+        print(f"taskqp: running {sc.name} with {st.name}", file=sys.stderr)
+        results.append(simulate(sc, st))
+    out = Path(args.out)
+    fig = compare_figure(results, out / "compare.png")
+    table = [
+        ("stack", "mode", "max err", "rms err", "final", "min S", "min clear.", "collides with",
+         "q excess", "v ratio", "median us"),
+    ]
+    for r in results:
+        m = r.metrics
+        hit = [o["name"] for o in m["obstacles"] if o["collision_intervals"]]
+        table.append((
+            m["stack"], m["mode"],
+            f"{1e3 * m['tracking_error']['max']:.1f} mm",
+            f"{1e3 * m['tracking_error']['rms']:.1f} mm",
+            f"{1e3 * m['tracking_error']['final']:.2f} mm",
+            f"{min((o['min_pseudo_distance'] for o in m['obstacles']), default=float('nan')):.2f}",
+            f"{1e3 * min((o['min_clearance'] for o in m['obstacles']), default=float('nan')):.1f} mm",
+            ", ".join(hit) or "none",
+            f"{m['joint_limits']['max_position_excess']:.3f} rad",
+            f"{m['joint_limits']['max_velocity_ratio']:.2f}",
+            f"{m['cycle_time_us']['median']:.0f}",
+        ))
+    widths = [max(len(row[i]) for row in table) for i in range(len(table[0]))]
+    text = "\n".join("  ".join(c.ljust(w) for c, w in zip(row, widths)) for row in table)
+    print(text)
+    _write_json(out / "compare.json", [r.metrics for r in results])
+    print(f"wrote {fig} and {out / 'compare.json'}")
+    return 0
+
+
+def cmd_list() -> int:
+    from .config import available
+    from .controllers import available_solvers
+    from .robot import BUILTIN, erd_names
+
+    print("scenarios: " + ", ".join(available("scenarios")))
+    print("tasks:     " + ", ".join(available("tasks")))
+    print("robots:    " + ", ".join(sorted(BUILTIN)) + " (built in); example-robot-data: "
+          + ", ".join(erd_names()) + "; or a URDF path")
+    print("solvers:   " + ", ".join(available_solvers()))
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        args = parser.parse_args(["run", *(argv or [])])
+    try:
+        if args.command == "run":
+            return cmd_run(args)
+        if args.command == "compare":
+            return cmd_compare(args)
+        return cmd_list()
+    except TaskqpError as exc:
+        print(f"taskqp: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("taskqp: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

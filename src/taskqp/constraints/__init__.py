@@ -1,0 +1,8 @@
+"""Constraints of the QP mode (one module each)."""
+
+from .base import Constraint
+from .joint_position_limit import JointPositionLimits
+from .joint_velocity_limit import JointVelocityLimits
+from .pseudo_distance import PseudoDistance
+
+__all__ = ["Constraint", "JointPositionLimits", "JointVelocityLimits", "PseudoDistance"]

@@ -1,0 +1,123 @@
+"""QP back-ends: a persistent, warm-started proxsuite solver, and any solver of qpsolvers.
+
+Every back-end solves
+
+    min 1/2 x^T H x + g^T x   s.t.  A x = b,  C x <= u,  lb <= x <= ub
+
+and returns (x, ok). ``"proxqp"`` keeps one proxsuite dense QP per problem shape, updated in
+place and warm-started from its previous solution; any other name goes through
+``qpsolvers.solve_qp`` (which sets the solver up on every call).
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+import proxsuite
+import qpsolvers
+from numpy.typing import NDArray
+
+from ..errors import SolverNotFound
+
+_INF = 1e20
+
+
+class QPBackend(Protocol):
+    name: str
+
+    def solve(
+        self,
+        H: NDArray[np.float64],
+        g: NDArray[np.float64],
+        A: NDArray[np.float64],
+        b: NDArray[np.float64],
+        C: NDArray[np.float64],
+        u: NDArray[np.float64],
+        lb: NDArray[np.float64],
+        ub: NDArray[np.float64],
+    ) -> tuple[NDArray[np.float64], bool]: ...
+
+
+class ProxqpBackend:
+    """proxsuite.proxqp.dense.QP objects, one per (n_eq, n_in), initialised once."""
+
+    name = "proxqp"
+
+    def __init__(self, eps_abs: float = 1e-9, max_iter: int = 1000) -> None:
+        self.eps_abs, self.max_iter = eps_abs, max_iter
+        self._qps: dict[tuple[int, int, int], proxsuite.proxqp.dense.QP] = {}
+        self._ok = (
+            proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED,
+            proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE,
+        )
+
+    def solve(self, H, g, A, b, C, u, lb, ub):  # type: ignore[no-untyped-def]
+        n, n_eq, n_in = H.shape[0], A.shape[0], C.shape[0]
+        key = (n, n_eq, n_in)
+        lb = np.maximum(lb, -_INF)
+        ub = np.minimum(ub, _INF)
+        l_in = np.full(n_in, -_INF)
+        Ap, bp = (A, b) if n_eq else (None, None)
+        Cp, lp, up = (C, l_in, np.minimum(u, _INF)) if n_in else (None, None, None)
+        qp = self._qps.get(key)
+        if qp is None:
+            qp = proxsuite.proxqp.dense.QP(n, n_eq, n_in, True)
+            s = qp.settings
+            # must be set before init(): proxsuite 0.8.0 crashes when it is changed after
+            s.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            s.eps_abs, s.eps_rel, s.max_iter = self.eps_abs, 0.0, self.max_iter
+            # the default infeasibility thresholds (1e-4) misfire on problems whose optimum is
+            # a vertex of the box and the equality rows, as lower priority levels often are
+            s.eps_primal_inf = s.eps_dual_inf = min(self.eps_abs, 1e-8)
+            s.verbose = False
+            qp.init(H=H, g=g, A=Ap, b=bp, C=Cp, l=lp, u=up, l_box=lb, u_box=ub)
+            self._qps[key] = qp
+        else:
+            qp.update(H=H, g=g, A=Ap, b=bp, C=Cp, l=lp, u=up, l_box=lb, u_box=ub)
+        qp.solve()
+        x = qp.results.x
+        ok = qp.results.info.status in self._ok and bool(np.all(np.isfinite(x)))
+        return np.array(x), ok
+
+
+class QpsolversBackend:
+    """Any solver qpsolvers knows, by name (set up anew on every call)."""
+
+    def __init__(self, name: str, eps_abs: float = 1e-9) -> None:
+        if name not in qpsolvers.available_solvers:
+            raise SolverNotFound(name, sorted(qpsolvers.available_solvers))
+        self.name = name
+        self._opts: dict[str, float] = {}
+        if name == "osqp":
+            self._opts = {"eps_abs": eps_abs, "eps_rel": 0.0, "polishing": True}
+        elif name in ("proxqp",):
+            self._opts = {"eps_abs": eps_abs, "eps_rel": 0.0}
+
+    def solve(self, H, g, A, b, C, u, lb, ub):  # type: ignore[no-untyped-def]
+        kw: dict = {}
+        if A.shape[0]:
+            kw.update(A=A, b=b)
+        if C.shape[0]:
+            kw.update(G=C, h=u)
+        try:
+            x = qpsolvers.solve_qp(
+                H, g, lb=np.maximum(lb, -_INF), ub=np.minimum(ub, _INF), solver=self.name,
+                **kw, **self._opts,
+            )
+        except Exception:  # solvers raise on numerical trouble: count it as a failed cycle
+            return np.zeros(H.shape[0]), False
+        if x is None or not np.all(np.isfinite(x)):
+            return np.zeros(H.shape[0]), False
+        return np.asarray(x, dtype=float), True
+
+
+def make_backend(name: str, eps_abs: float = 1e-9) -> QPBackend:
+    """``"proxqp"``: persistent proxsuite; ``"qpsolvers:NAME"`` or any other name: qpsolvers."""
+    if name == "proxqp":
+        return ProxqpBackend(eps_abs)
+    return QpsolversBackend(name.removeprefix("qpsolvers:"), eps_abs)
+
+
+def available_solvers() -> list[str]:
+    return sorted(set(qpsolvers.available_solvers) | {"proxqp"})

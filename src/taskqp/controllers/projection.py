@@ -1,0 +1,77 @@
+"""Exact recursive null-space projection over ordered priority levels (Siciliano-Slotine).
+
+    q_dot_1 = J_1^+ x_1,   P_1 = I - J_1^+ J_1
+    q_dot_k = q_dot_{k-1} + (J_k P_{k-1})^+ (x_k - J_k q_dot_{k-1}),
+    P_k = P_{k-1} - (J_k P_{k-1})^+ (J_k P_{k-1})
+
+With the tracking task first and the link avoidance second this is eq. 14. With
+``compensation="feedforward"`` the compensation term uses the feed-forward-only solution
+(J_k q_dot_ff instead of J_k q_dot_{k-1}), which is eq. 25 exactly as printed:
+q_dot = J^+ (xd_dot + K_e e) + (J0 N)^+ (x_c - J0 J^+ xd_dot).
+"""
+
+from __future__ import annotations
+
+from typing import Literal, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..frame import Frame
+from ..tasks.base import Task
+from .stacking import stack_level
+
+
+def damped_pinv(M: NDArray[np.float64], damping: float, rcond: float) -> NDArray[np.float64]:
+    """M^T (M M^T + damping^2 I)^-1, or the truncated pseudo-inverse when damping is 0."""
+    if damping == 0.0:
+        return np.linalg.pinv(M, rcond=rcond)
+    k = M.shape[0]
+    return M.T @ np.linalg.solve(M @ M.T + damping**2 * np.eye(k), np.eye(k))
+
+
+class ProjectionController:
+    """Recursive null-space projection; no inequality constraints.
+
+    Args:
+        levels: ordered priority levels; tasks inside a level are stacked with sqrt(weight).
+        damping: damping of the pseudo-inverse of every level but the first [same unit as
+            the task rows]; keeps joint speeds finite where J_k P_{k-1} loses rank.
+        compensation: ``"recursive"`` (exact, eq. 14) or ``"feedforward"`` (eq. 25 as printed).
+        rcond: relative cut-off for singular values when damping is 0.
+    """
+
+    mode = "projection"
+
+    def __init__(
+        self,
+        levels: Sequence[Sequence[Task]],
+        damping: float = 0.05,
+        compensation: Literal["recursive", "feedforward"] = "recursive",
+        rcond: float = 1e-10,
+    ) -> None:
+        self.levels = [list(lv) for lv in levels]
+        self.damping, self.compensation, self.rcond = damping, compensation, rcond
+        self.last_ok = True
+        self.solver = "pinv"
+
+    def solve(self, frame: Frame) -> NDArray[np.float64]:
+        """q_dot (nv,) [rad/s]."""
+        nv = frame.robot.nv
+        qdot = np.zeros(nv)
+        qdot_ff = np.zeros(nv)
+        P = np.eye(nv)
+        first = True
+        for level in self.levels:
+            A, b, b_ff = stack_level(level, frame)
+            if A.shape[0] == 0:
+                continue
+            AP = A @ P
+            Pinv = damped_pinv(AP, 0.0 if first else self.damping, self.rcond)
+            ref = qdot_ff if self.compensation == "feedforward" else qdot
+            qdot = qdot + Pinv @ (b - A @ ref)
+            qdot_ff = qdot_ff + Pinv @ (b_ff - A @ qdot_ff)
+            P = P - Pinv @ AP
+            first = False
+        self.last_ok = bool(np.all(np.isfinite(qdot)))
+        return qdot

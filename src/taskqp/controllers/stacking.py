@@ -1,0 +1,32 @@
+"""Gathering the tasks of one priority level into stacked, weighted rows."""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..frame import Frame
+from ..tasks.base import Task
+
+
+def stack_level(
+    level: Sequence[Task], frame: Frame
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """(A (k, nv), b (k,), b_ff (k,)) of a level, each task's rows scaled by sqrt(weight)."""
+    As, bs, bffs = [], [], []
+    for task in level:
+        term = task.compute(frame)
+        if term.A.shape[0] == 0:
+            continue
+        w = np.sqrt(task.weight)
+        As.append(w * term.A)
+        bs.append(w * term.b)
+        bffs.append(w * (term.b if term.b_ff is None else term.b_ff))
+    if not As:
+        nv = frame.robot.nv
+        return np.zeros((0, nv)), np.zeros(0), np.zeros(0)
+    if len(As) == 1:
+        return As[0], bs[0], bffs[0]
+    return np.vstack(As), np.concatenate(bs), np.concatenate(bffs)

@@ -1,0 +1,128 @@
+"""The per-cycle shared evaluation.
+
+Each control cycle, :meth:`Frame.update` computes once what every task and constraint reads:
+forward kinematics and the world Jacobian (one Pinocchio call), the positions and Jacobians of
+every capsule endpoint and of the end effector (vectorised), every link x obstacle pair's
+minimum pseudo-distance, minimiser, closest point and gradient, and the reference. Tasks and
+constraints only combine these arrays.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from .geometry import Hyperquadric, PairField, PairState
+from .reference import Reference
+from .robot import RobotModel
+
+
+class Frame:
+    """Shared per-cycle state of one robot among fixed obstacles.
+
+    Attributes (valid after :meth:`update`):
+        q: (nq,) configuration; t: time [s]; dt: control period [s].
+        x_ee: (3,) end-effector position [m]; J_ee: (3, nv) its Jacobian.
+        a, b: (L, 3) capsule endpoints [m]; J_a, J_b: (L, 3, nv) their Jacobians.
+        pairs: :class:`PairState` of all L x O pairs.
+        x_d, xd_dot: (3,) reference position [m] and velocity [m/s].
+        qdot_prev: (nv,) the previous cycle's command [rad/s].
+        ee_command: (3,) nominal end-effector velocity x_d_dot + K_e e of this cycle [m/s]
+            (written by the tracking task; x_d_dot before it runs).
+        force: (3,) the repulsive velocity adjustment Delta x_adj of this cycle [m/s]
+            (written by the repulsion field when a task uses it; zero otherwise).
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        obstacles: Sequence[Hyperquadric],
+        reference: Reference,
+        dt: float,
+    ) -> None:
+        self.robot = robot
+        self.obstacles = list(obstacles)
+        self.reference = reference
+        self.dt = float(dt)
+        self.field = PairField(self.obstacles, robot.radii)
+        L = len(robot.capsules)
+        self.n_links, self.n_obstacles = L, len(self.obstacles)
+        joints = [c.joint for c in robot.capsules] * 2 + [robot.ee_joint]
+        local = [c.a for c in robot.capsules] + [c.b for c in robot.capsules] + [robot.ee_local]
+        self._ujoints = sorted(set(joints))
+        self._pj = np.array([self._ujoints.index(j) for j in joints])
+        self._local = np.array(local, dtype=float)  # (P, 3)
+        self._mask = robot.support[joints][:, None, :].astype(float)  # (P, 1, nv)
+        self._Jp = np.zeros((len(joints), 3, robot.nv))
+        nj = len(self._ujoints)
+        self._R = np.zeros((nj, 3, 3))
+        self._R[:] = np.eye(3)
+        self._t = np.zeros((nj, 3))
+        self.q = np.zeros(robot.nq)
+        self.t = 0.0
+        self.qdot_prev = np.zeros(robot.nv)
+        self.force = np.zeros(3)
+        self.ee_command = np.zeros(3)
+        self._ee_pd: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+
+    def update(self, q: NDArray[np.float64], t: float) -> Frame:
+        """Evaluate everything at configuration q (nq,) and time t [s]."""
+        robot, data = self.robot, self.robot.data
+        self.q, self.t = q, t
+        pin.computeJointJacobians(robot.model, data, q)  # FK + world Jacobian, once
+        oMi = data.oMi
+        for k, j in enumerate(self._ujoints):
+            if j > 0:
+                m = oMi[j]
+                self._R[k] = m.rotation
+                self._t[k] = m.translation
+        pts = np.einsum("pij,pj->pi", self._R[self._pj], self._local) + self._t[self._pj]
+        J6 = data.J
+        Jv, Jw = J6[:3], J6[3:]  # (3, nv): v_O and w of every joint column, world frame
+        # v_p = v_O + w x p for every joint column, masked to the joints that move the point
+        px, py, pz = pts[:, 0:1], pts[:, 1:2], pts[:, 2:3]
+        Jp = self._Jp
+        Jp[:, 0] = Jv[0] + Jw[1] * pz - Jw[2] * py
+        Jp[:, 1] = Jv[1] + Jw[2] * px - Jw[0] * pz
+        Jp[:, 2] = Jv[2] + Jw[0] * py - Jw[1] * px
+        Jp *= self._mask  # (P, 3, nv)
+        L = self.n_links
+        self.points, self.J_points = pts, Jp.copy()
+        Jp = self.J_points
+        self.a, self.b, self.x_ee = pts[:L], pts[L : 2 * L], pts[2 * L]
+        self.J_a, self.J_b, self.J_ee = Jp[:L], Jp[L : 2 * L], Jp[2 * L]
+        self.pairs: PairState = self.field.evaluate(self.a, self.b)
+        self.x_d, self.xd_dot = self.reference(t)
+        self.force = np.zeros(3)
+        self.ee_command = self.xd_dot
+        self._ee_pd = None
+        return self
+
+    # -- derived quantities, computed on demand -----------------------------------------------
+    def pair_jacobian(self, links: NDArray[np.intp], obstacles: NDArray[np.intp]) -> NDArray:
+        """(K, 3, nv) Jacobians of the closest points of the given pairs (lambda* fixed)."""
+        lam = self.pairs.lam[links, obstacles][:, None, None]
+        return (1.0 - lam) * self.J_a[links] + lam * self.J_b[links]
+
+    def pair_gradient_rows(self, links: NDArray[np.intp], obstacles: NDArray[np.intp]) -> NDArray:
+        """(K, nv) rows dS/dq of the given pairs (envelope theorem: grad^T J_p)."""
+        g = self.pairs.grad[links, obstacles]  # (K, 3)
+        return np.einsum("kc,kcn->kn", g, self.pair_jacobian(links, obstacles))
+
+    def closest_pair(self) -> tuple[int, int, float]:
+        """(link, obstacle, S) of the pair with the smallest pseudo-distance (eq. 9)."""
+        if self.n_obstacles == 0:
+            return -1, -1, np.inf
+        flat = int(np.argmin(self.pairs.S))
+        li, oi = divmod(flat, self.n_obstacles)
+        return li, oi, float(self.pairs.S[li, oi])
+
+    def ee_pseudo_distance(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """S (O,) and dS/dx (O, 3) at the end effector, inflated by the last link's radius."""
+        if self._ee_pd is None:
+            S, g = self.field.at_points(self.x_ee[None], self.n_links - 1)
+            self._ee_pd = (S[0], g[0])
+        return self._ee_pd

@@ -1,0 +1,138 @@
+"""Euclidean surface clearance between link capsules and obstacles, for metrics and comparison.
+
+The controllers use the pseudo-distance; this module measures what a user would call the gap:
+the Euclidean distance between the capsule surface and the obstacle surface (negative when they
+overlap). It is an independent check of the pseudo-distance, computed three ways:
+
+* spheres: closed form, vectorised over every sample and pair;
+* ellipsoids: coal's GJK distance between a capsule and an ellipsoid (exact to 1e-8 m);
+* other hyperquadrics: distance to a dense sampling of the surface, accurate to the sampling
+  pitch reported by :func:`surface_pitch`, and signed by the pseudo-distance.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from typing import Sequence
+
+import coal
+import numpy as np
+from numpy.typing import NDArray
+
+from .hyperquadric import Hyperquadric
+
+_SURFACE_SAMPLES = 80  # per parameter: 80 x 160 points on a hyperquadric surface
+
+
+def _segment_point_distance(
+    a: NDArray[np.float64], b: NDArray[np.float64], p: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Distance from segments a->b (..., 3) to points p (..., 3), broadcast."""
+    u = b - a
+    uu = np.einsum("...k,...k->...", u, u)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        lam = np.where(uu > 0, np.einsum("...k,...k->...", p - a, u) / uu, 0.0)
+    lam = np.clip(lam, 0.0, 1.0)
+    return np.linalg.norm(a + lam[..., None] * u - p, axis=-1)
+
+
+@lru_cache(maxsize=64)
+def _surface_points(obstacle_key: tuple) -> NDArray[np.float64]:
+    center, axes, expo, rot = (np.array(v) for v in obstacle_key)
+    rot = rot.reshape(3, 3)
+    eta = np.linspace(-np.pi / 2, np.pi / 2, _SURFACE_SAMPLES)
+    om = np.linspace(-np.pi, np.pi, 2 * _SURFACE_SAMPLES, endpoint=False)
+    E, W = np.meshgrid(eta, om, indexing="ij")
+
+    def f(w: NDArray[np.float64], e: float) -> NDArray[np.float64]:
+        return np.sign(w) * np.abs(w) ** (1.0 / e)
+
+    # superellipsoid parametrisation: |x/h1|^(2m) + ... = 1 on the surface
+    x = axes[0] * f(np.cos(E), expo[0]) * f(np.cos(W), expo[0])
+    y = axes[1] * f(np.cos(E), expo[1]) * f(np.sin(W), expo[1])
+    z = axes[2] * f(np.sin(E), expo[2])
+    pts = np.stack([x.ravel(), y.ravel(), z.ravel()], axis=1)
+    return pts @ rot.T + center
+
+
+def _key(o: Hyperquadric) -> tuple:
+    return (tuple(o.center), tuple(o.semi_axes), tuple(o.exponents), tuple(o.rotation.ravel()))
+
+
+def surface_pitch(o: Hyperquadric) -> float:
+    """Largest gap [m] between neighbouring surface samples of a hyperquadric."""
+    pts = _surface_points(_key(o)).reshape(_SURFACE_SAMPLES, 2 * _SURFACE_SAMPLES, 3)
+    d1 = np.linalg.norm(np.diff(pts, axis=0), axis=-1).max()
+    d2 = np.linalg.norm(np.diff(pts, axis=1), axis=-1).max()
+    return float(max(d1, d2))
+
+
+def clearance(
+    a: NDArray[np.float64],
+    b: NDArray[np.float64],
+    radii: NDArray[np.float64],
+    obstacles: Sequence[Hyperquadric],
+) -> NDArray[np.float64]:
+    """Surface clearance [m] of capsules a->b (T, L, 3) with radii (L,) to each obstacle.
+
+    Returns:
+        (T, L, O) array; negative values are penetration (for spheres: exact depth).
+    """
+    T, L, _ = a.shape
+    out = np.empty((T, L, len(obstacles)))
+    for j, o in enumerate(obstacles):
+        if o.is_sphere:
+            d = _segment_point_distance(a, b, o.center[None, None, :])
+            out[:, :, j] = d - o.semi_axes[0] - radii[None, :]
+        elif o.is_quadric:
+            out[:, :, j] = _coal_ellipsoid(a, b, radii, o)
+        else:
+            out[:, :, j] = _sampled(a, b, radii, o)
+    return out
+
+
+def _coal_ellipsoid(
+    a: NDArray[np.float64], b: NDArray[np.float64], radii: NDArray[np.float64], o: Hyperquadric
+) -> NDArray[np.float64]:
+    shape = coal.Ellipsoid(*o.semi_axes)
+    tf_o = coal.Transform3s(o.rotation, o.center)
+    req, res = coal.DistanceRequest(), coal.DistanceResult()
+    T, L, _ = a.shape
+    out = np.empty((T, L))
+    ez = np.array([0.0, 0.0, 1.0])
+    for li in range(L):
+        for t in range(T):
+            u = b[t, li] - a[t, li]
+            length = float(np.linalg.norm(u))
+            cap = coal.Capsule(float(radii[li]), length)
+            rot = _rotation_from_z(u / length if length > 0 else ez)
+            tf_c = coal.Transform3s(rot, 0.5 * (a[t, li] + b[t, li]))
+            res.clear()
+            out[t, li] = coal.distance(cap, tf_c, shape, tf_o, req, res)
+    return out
+
+
+def _rotation_from_z(z: NDArray[np.float64]) -> NDArray[np.float64]:
+    """A rotation whose third column is the unit vector z."""
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
+def _sampled(
+    a: NDArray[np.float64], b: NDArray[np.float64], radii: NDArray[np.float64], o: Hyperquadric
+) -> NDArray[np.float64]:
+    pts = _surface_points(_key(o))  # (K, 3)
+    T, L, _ = a.shape
+    out = np.empty((T, L))
+    for t in range(T):
+        d = _segment_point_distance(a[t][:, None, :], b[t][:, None, :], pts[None, :, :])
+        dmin = d.min(axis=1)
+        # sign: inside if the axis of the capsule dips below the surface
+        u = b[t] - a[t]
+        lam = np.linspace(0.0, 1.0, 33)
+        samples = a[t][:, None, :] + lam[None, :, None] * u[:, None, :]
+        inside = (o.pseudo_distance(samples) < 0).any(axis=1)
+        out[t] = np.where(inside, -dmin, dmin) - radii
+    return out

@@ -1,0 +1,140 @@
+"""Metrics of a run: the content of metrics.json (a public format, SI units).
+
+Collisions are judged on the Euclidean clearance of the link capsules, not on the
+pseudo-distance the controllers use, and on a grid fine enough that none is missed between
+control samples: within one cycle q moves on a straight line, so every capsule point moves by
+at most delta = reach * sum|dq| (reach: an upper bound on the distance of any capsule point from
+any joint axis). Clearance is 1-Lipschitz in the points, so a cycle whose end clearances add up
+to more than delta cannot dip below zero in between; every other cycle is subdivided until
+each sub-step moves less than ``RESOLUTION`` and evaluated there.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from .geometry import clearance
+
+if TYPE_CHECKING:
+    from .simulate import Result
+
+RESOLUTION = 1e-4  # [m] largest capsule motion between two evaluated samples of a close cycle
+MAX_SUBSTEPS = 2000
+
+FORMAT_VERSION = 1
+
+
+def reach_bound(robot: Any) -> float:
+    """Sum of every joint offset plus the largest capsule offset [m]: bounds |p - o_i|."""
+    m = robot.model
+    chain = sum(float(np.linalg.norm(m.jointPlacements[j].translation)) for j in range(1, m.njoints))
+    local = [np.linalg.norm(c.a) for c in robot.capsules] + [
+        np.linalg.norm(c.b) for c in robot.capsules] + [np.linalg.norm(robot.ee_local)]
+    return chain + float(max(local))
+
+
+def fine_clearance(res: Result) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Times (K,) and per-obstacle clearance (K, O) [m] on the collision-safe grid."""
+    sc = res.scenario
+    robot, obstacles = sc.robot, sc.obstacles
+    radii = robot.radii
+    a, b, _ = robot.segments_batch(res.q)
+    c = clearance(a, b, radii, obstacles).min(axis=1)  # (T + 1, O)
+    if not obstacles:
+        return res.t, c
+    dq = np.abs(np.diff(res.q, axis=0)).sum(axis=1)  # (T,)
+    delta = reach_bound(robot) * dq
+    close = np.any(c[:-1] + c[1:] <= delta[:, None], axis=1)
+    ts, cs = [res.t], [c]
+    for k in np.flatnonzero(close):
+        n = min(MAX_SUBSTEPS, max(2, math.ceil(delta[k] / RESOLUTION)))
+        s = np.arange(1, n) / n
+        qs = np.array([pin.interpolate(robot.model, res.q[k], res.q[k + 1], float(si))
+                       for si in s])
+        aa, bb, _ = robot.segments_batch(qs)
+        cs.append(clearance(aa, bb, radii, obstacles).min(axis=1))
+        ts.append(res.t[k] + s * (res.t[k + 1] - res.t[k]))
+    t = np.concatenate(ts)
+    order = np.argsort(t, kind="stable")
+    return t[order], np.concatenate(cs)[order]
+
+
+def intervals(t: NDArray[np.float64], bad: NDArray[np.bool_]) -> list[list[float]]:
+    """Maximal runs of ``bad`` samples as [t_first, t_last] pairs [s]."""
+    out: list[list[float]] = []
+    if not np.any(bad):
+        return out
+    edges = np.diff(np.concatenate([[0], bad.astype(np.int8), [0]]))
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+    return [[float(t[i]), float(t[j])] for i, j in zip(starts, stops)]
+
+
+def compute_metrics(res: Result) -> dict[str, Any]:
+    sc, stack = res.scenario, res.stack
+    robot = sc.robot
+    err = res.error
+    dt = sc.dt
+    # first time the arm enters the scenario's activation zone (S below the threshold)
+    active = np.any(res.S_min < sc.threshold, axis=1) if sc.obstacles else np.zeros(len(err), bool)
+    first = int(np.argmax(active)) if np.any(active) else None
+    t_fine, c_fine = fine_clearance(res)
+    obstacles = []
+    for j, o in enumerate(sc.obstacles):
+        obstacles.append({
+            "name": o.name,
+            "min_pseudo_distance": float(res.S_min[:, j].min()),
+            "min_clearance": float(c_fine[:, j].min()),
+            "collision_intervals": intervals(t_fine, c_fine[:, j] < 0.0),
+        })
+    lo, hi = robot.q_lower, robot.q_upper
+    excess = np.maximum(np.maximum(res.q - hi, lo - res.q), 0.0)
+    excess = np.where(np.isfinite(excess), excess, 0.0)
+    vratio = np.abs(res.qdot) / robot.v_max
+    acc = np.abs(np.diff(res.qdot, axis=0)) / dt if len(res.qdot) > 1 else np.zeros((1, 1))
+    ct = res.cycle_time * 1e6
+    return {
+        "format_version": FORMAT_VERSION,
+        "scenario": sc.name,
+        "stack": stack.name,
+        "mode": stack.mode,
+        "solver": stack.solver if stack.mode == "qp" else "pinv",
+        "robot": robot.name,
+        "dt": dt,
+        "duration": sc.duration,
+        "steps": sc.steps,
+        "initial_ee_position": [float(v) for v in res.x_ee[0]],
+        "tracking_error": {
+            "max": float(err.max()),
+            "rms": float(np.sqrt(np.mean(err**2))),
+            "final": float(err[-1]),
+            "max_axis": [float(v) for v in np.abs(res.x_d - res.x_ee).max(axis=0)],
+            "max_before_activation": float(err[: first if first is not None else len(err)].max()
+                                           if first != 0 else 0.0),
+        },
+        "activation": {
+            "threshold": sc.threshold,
+            "first_time": None if first is None else float(res.t[first]),
+            "last_time": None if first is None else float(res.t[np.flatnonzero(active)[-1]]),
+        },
+        "obstacles": obstacles,
+        "collided": any(o["collision_intervals"] for o in obstacles),
+        "clearance_resolution": RESOLUTION,
+        "joint_limits": {
+            "max_position_excess": float(excess.max()),
+            "position_excess_per_joint": [float(v) for v in excess.max(axis=0)],
+            "max_velocity_ratio": float(np.nanmax(vratio)) if vratio.size else 0.0,
+            "velocity_ratio_per_joint": [float(v) for v in np.nanmax(vratio, axis=0)],
+        },
+        "max_joint_acceleration": float(acc.max()),
+        "cycle_time_us": {
+            "median": float(np.median(ct)),
+            "p99": float(np.percentile(ct, 99)),
+            "max": float(ct.max()),
+        },
+        "infeasible_cycles": int(np.sum(~res.ok)),
+    }

@@ -1,0 +1,57 @@
+"""Figures (matplotlib, PNG): the comparison of several stacks on one scenario."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .simulate import Result  # noqa: E402
+
+
+def compare_figure(results: Sequence[Result], path: str | Path) -> Path:
+    """End-effector paths (top view), minimum pseudo-distance and tracking error of each run."""
+    sc = results[0].scenario
+    fig, (ax_p, ax_s, ax_e) = plt.subplots(1, 3, figsize=(16, 5), constrained_layout=True)
+    ts = np.linspace(0.0, sc.duration, 400)
+    ref = sc.reference.sample(ts)
+    ax_p.plot(ref[:, 0], ref[:, 1], "k--", lw=1, label="desired")
+    r_link = float(sc.robot.radii[-1])
+    for o in sc.obstacles:
+        ax_p.add_patch(plt.Circle(o.center[:2], float(o.semi_axes[0]), color="tab:red", alpha=0.5))
+        ax_p.add_patch(plt.Circle(o.center[:2], float(o.inflated_axes(r_link)[0]),
+                                  color="tab:red", fill=False, ls=":"))
+        ax_p.annotate(o.name, o.center[:2], fontsize=8, ha="center", va="center")
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for i, r in enumerate(results):
+        c = colors[i % len(colors)]
+        lbl = r.stack.name + (" (collides)" if r.metrics.get("collided") else "")
+        ax_p.plot(r.x_ee[:, 0], r.x_ee[:, 1], color=c, lw=1.5, label=lbl)
+        if r.S_min.shape[1]:
+            ax_s.plot(r.t, r.S_min.min(axis=1), color=c, lw=1.2, label=r.stack.name)
+        ax_e.plot(r.t, 1e3 * r.error, color=c, lw=1.2, label=r.stack.name)
+    ax_p.set(xlabel="x [m]", ylabel="y [m]", title="end-effector path (top view)")
+    ax_p.set_aspect("equal")
+    ax_p.legend(fontsize=8, loc="best")
+    ax_s.axhline(sc.threshold, color="gray", ls="--", lw=1, label=f"threshold S = {sc.threshold:g}")
+    ax_s.axhline(0.0, color="tab:red", lw=1, label="contact S = 0")
+    ax_s.set(xlabel="time [s]", ylabel="min pseudo-distance S [-]",
+             title="minimum pseudo-distance (all links, all obstacles)")
+    ax_s.set_ylim(-1.2, max(3 * sc.threshold, 1.0))
+    ax_s.legend(fontsize=8)
+    ax_e.set(xlabel="time [s]", ylabel="|x_d - x| [mm]", title="tracking error")
+    ax_e.legend(fontsize=8)
+    for ax in (ax_s, ax_e):
+        ax.grid(alpha=0.3)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(path)
+    return path

@@ -1,0 +1,87 @@
+"""End-effector references: paths and timing laws.
+
+A reference maps time t [s] to the desired position x_d (3,) [m] and velocity xd_dot (3,) [m/s].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal, Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .errors import ConfigError
+
+Timing = Literal["smooth", "constant"]
+
+
+class Reference(Protocol):
+    def __call__(self, t: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(x_d (3,) [m], xd_dot (3,) [m/s]) at time t [s]."""
+        ...
+
+    def sample(self, ts: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Positions (T, 3) at times ts (T,)."""
+        ...
+
+
+def timing_law(tau: float, kind: Timing) -> tuple[float, float]:
+    """Phase s(tau) in [0, 1] and ds/dtau for tau = t / T in [0, 1].
+
+    ``"smooth"`` is the quintic 10 tau^3 - 15 tau^4 + 6 tau^5 (zero velocity and acceleration at
+    both ends); ``"constant"`` is s = tau (the path starts and stops at full speed).
+    """
+    tau = min(max(tau, 0.0), 1.0)
+    if kind == "constant":
+        return tau, 1.0 if tau < 1.0 else 0.0
+    s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
+    ds = 30.0 * tau**2 * (1.0 - tau) ** 2
+    return s, ds
+
+
+@dataclass(frozen=True)
+class Circle:
+    """A circle in a plane parallel to xy, travelled once in ``period`` seconds (eq. 27).
+
+    x_d = (O_x + R cos theta, O_y + R sin theta, O_z), theta = theta0 + 2 pi s(t / period).
+
+    Attributes:
+        center: (3,) circle centre O_rid [m].
+        radius: R_rid [m].
+        period: time for one turn [s].
+        timing: ``"smooth"`` (default) or ``"constant"`` angular speed.
+        theta0: start angle [rad]; 0 starts at center + (R, 0, 0).
+    """
+
+    center: NDArray[np.float64]
+    radius: float
+    period: float
+    timing: Timing = "smooth"
+    theta0: float = 0.0
+
+    def __post_init__(self) -> None:
+        c = np.asarray(self.center, dtype=float)
+        if c.shape != (3,) or not np.all(np.isfinite(c)):
+            raise ConfigError("reference.center", self.center, "3 finite numbers [m]")
+        object.__setattr__(self, "center", c)
+        if not (math.isfinite(self.radius) and self.radius > 0):
+            raise ConfigError("reference.radius", self.radius, "a positive radius [m]")
+        if not (math.isfinite(self.period) and self.period > 0):
+            raise ConfigError("reference.period", self.period, "a positive duration [s]")
+        if self.timing not in ("smooth", "constant"):
+            raise ConfigError("reference.timing", self.timing, "'smooth' or 'constant'")
+
+    def __call__(self, t: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        s, ds = timing_law(t / self.period, self.timing)
+        th = self.theta0 + 2.0 * math.pi * s  # eq. 27
+        w = 2.0 * math.pi * ds / self.period
+        c, sn = math.cos(th), math.sin(th)
+        x = np.array([self.center[0] + self.radius * c, self.center[1] + self.radius * sn,
+                      self.center[2]])
+        v = np.array([-self.radius * sn * w, self.radius * c * w, 0.0])
+        return x, v
+
+    def sample(self, ts: ArrayLike) -> NDArray[np.float64]:
+        return np.array([self(float(t))[0] for t in np.asarray(ts)])

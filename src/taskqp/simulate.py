@@ -1,0 +1,137 @@
+"""The control loop: a kinematic simulation of one stack in one scenario.
+
+Each cycle: Frame.update(q, t) -> controller.solve(frame) -> q_dot -> q += q_dot dt (Pinocchio's
+integrate). Every signal is written into preallocated arrays; the recording and the metrics are
+made from those arrays, in columns, after (or, for a live viewer, during) the run.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from .frame import Frame
+from .scenario import Scenario
+from .stack import Stack
+
+
+@dataclass
+class Result:
+    """Time series of one run (T control cycles, T + 1 samples) and its metrics.
+
+    Attributes:
+        t: (T + 1,) sample times [s].
+        q: (T + 1, nq) configurations [rad]; qdot: (T, nv) commands [rad/s].
+        x_ee, x_d: (T + 1, 3) actual and desired end-effector positions [m].
+        S_min: (T + 1, O) minimum pseudo-distance of the arm to each obstacle (eq. 9).
+        force: (T, 3) repulsive velocity adjustment Delta x_adj [m/s].
+        cycle_time: (T,) controller time per cycle (frame update + solve) [s].
+        ok: (T,) False where the solver failed.
+        metrics: the metrics.json dictionary.
+    """
+
+    scenario: Scenario
+    stack: Stack
+    t: NDArray[np.float64]
+    q: NDArray[np.float64]
+    qdot: NDArray[np.float64]
+    x_ee: NDArray[np.float64]
+    x_d: NDArray[np.float64]
+    S_min: NDArray[np.float64]
+    force: NDArray[np.float64]
+    cycle_time: NDArray[np.float64]
+    ok: NDArray[np.bool_]
+    metrics: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def error(self) -> NDArray[np.float64]:
+        """(T + 1,) tracking error |x_d - x_ee| [m]."""
+        return np.linalg.norm(self.x_d - self.x_ee, axis=1)
+
+
+def _progress(done: int, total: int) -> None:
+    width = 30
+    n = int(width * done / total)
+    sys.stderr.write(f"\r  [{'#' * n}{'.' * (width - n)}] {100 * done // total:3d}%")
+    if done == total:
+        sys.stderr.write("\n")
+    sys.stderr.flush()
+
+
+def simulate(
+    scenario: Scenario,
+    stack: Stack,
+    *,
+    on_chunk: Callable[[Result, int, int], None] | None = None,
+    chunk: int = 250,
+    progress: bool = False,
+    compute_metrics: bool = True,
+) -> Result:
+    """Run ``stack`` in ``scenario`` and return the time series and metrics.
+
+    Args:
+        on_chunk: called as on_chunk(partial_result, start, stop) every ``chunk`` cycles with
+            the rows [start, stop) filled so far (used to stream to a live viewer).
+        progress: draw a progress bar on stderr.
+        compute_metrics: also fill ``Result.metrics`` (see :mod:`taskqp.metrics`).
+    """
+    robot = scenario.robot
+    T, dt = scenario.steps, scenario.dt
+    O = len(scenario.obstacles)
+    frame = Frame(robot, scenario.obstacles, scenario.reference, dt)
+    controller = stack.controller()
+    res = Result(
+        scenario=scenario,
+        stack=stack,
+        t=np.arange(T + 1) * dt,
+        q=np.empty((T + 1, robot.nq)),
+        qdot=np.zeros((T, robot.nv)),
+        x_ee=np.empty((T + 1, 3)),
+        x_d=np.empty((T + 1, 3)),
+        S_min=np.empty((T + 1, O)),
+        force=np.zeros((T, 3)),
+        cycle_time=np.zeros(T),
+        ok=np.ones(T, dtype=bool),
+    )
+    q = scenario.q0.copy()
+    model = robot.model
+    clock = time.perf_counter
+    last_flush = 0
+    tick = max(T // 50, 1)
+    for k in range(T):
+        t0 = clock()
+        frame.update(q, k * dt)
+        qdot = controller.solve(frame)
+        res.cycle_time[k] = clock() - t0
+        res.q[k] = q
+        res.qdot[k] = qdot
+        res.x_ee[k] = frame.x_ee
+        res.x_d[k] = frame.x_d
+        res.S_min[k] = frame.pairs.S.min(axis=0) if O else ()
+        res.force[k] = frame.force
+        res.ok[k] = controller.last_ok
+        frame.qdot_prev = qdot
+        q = pin.integrate(model, q, qdot * dt)
+        if on_chunk is not None and k + 1 - last_flush >= chunk:
+            on_chunk(res, last_flush, k + 1)
+            last_flush = k + 1
+        if progress and (k % tick == 0):
+            _progress(k, T)
+    frame.update(q, T * dt)
+    res.q[T], res.x_ee[T], res.x_d[T] = q, frame.x_ee, frame.x_d
+    res.S_min[T] = frame.pairs.S.min(axis=0) if O else ()
+    if on_chunk is not None and last_flush < T:
+        on_chunk(res, last_flush, T)
+    if progress:
+        _progress(T, T)
+    if compute_metrics:
+        from .metrics import compute_metrics as _metrics
+
+        res.metrics = _metrics(res)
+    return res

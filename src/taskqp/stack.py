@@ -1,0 +1,78 @@
+"""A task stack: priority levels of tasks, hard constraints, and how to solve them."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal, Union
+
+from .constraints.base import Constraint
+from .controllers import ProjectionController, QPController, make_backend
+from .errors import ConfigError
+from .tasks.base import Task
+
+Controller = Union[ProjectionController, QPController]
+
+
+@dataclass
+class Stack:
+    """What the controller does each cycle.
+
+    Attributes:
+        levels: priority levels, highest first; each a list of tasks weighted inside it.
+        constraints: hard constraints (QP mode only).
+        mode: ``"qp"`` (prioritised QP) or ``"projection"`` (exact null-space projection).
+        solver: QP solver name: ``"proxqp"`` (persistent, warm-started; default) or any
+            solver qpsolvers has installed (``"osqp"``, ``"daqp"``, ...).
+        name: label in metrics and plots (default: the stack file's name).
+        damping: projection mode: damping of the pseudo-inverse below the first level [m/s
+            for the avoidance rows]; J0 N loses rank as the closest point nears the end
+            effector, and without damping the joint speeds explode (docs/paper-notes.md).
+        compensation: projection mode: ``"recursive"`` or ``"feedforward"`` (eq. 25 as printed).
+        regularization: QP mode: eps on every level's Hessian.
+        tolerance: QP mode: absolute solver tolerance.
+    """
+
+    levels: list[list[Task]]
+    constraints: list[Constraint] = field(default_factory=list)
+    mode: Literal["qp", "projection"] = "qp"
+    solver: str = "proxqp"
+    name: str = ""
+    damping: float = 0.05
+    compensation: Literal["recursive", "feedforward"] = "recursive"
+    regularization: float = 1e-10
+    tolerance: float = 1e-9
+
+    def __post_init__(self) -> None:
+        if self.mode not in ("qp", "projection"):
+            raise ConfigError("Stack.mode", self.mode, "'qp' or 'projection'")
+        if not isinstance(self.levels, (list, tuple)) or not self.levels:
+            raise ConfigError("Stack.levels", self.levels, "a non-empty list of task lists")
+        levels = []
+        for i, lv in enumerate(self.levels):
+            lv = [lv] if isinstance(lv, Task) else lv
+            for t in lv:
+                if not isinstance(t, Task):
+                    raise ConfigError(f"Stack.levels[{i}]", t, "taskqp.tasks objects")
+            levels.append(list(lv))
+        self.levels = levels
+        for c in self.constraints:
+            if not isinstance(c, Constraint):
+                raise ConfigError("Stack.constraints", c, "taskqp.constraints objects")
+        if self.mode == "projection" and self.constraints:
+            raise ConfigError(
+                "Stack.constraints", [type(c).__name__ for c in self.constraints],
+                "none in mode='projection' (null-space projection cannot enforce inequalities; "
+                "use mode='qp')",
+            )
+        if self.compensation not in ("recursive", "feedforward"):
+            raise ConfigError("Stack.compensation", self.compensation,
+                              "'recursive' or 'feedforward'")
+        if not self.damping >= 0:
+            raise ConfigError("Stack.damping", self.damping, "a damping >= 0")
+
+    def controller(self) -> Controller:
+        """A fresh controller (with its own persistent solver state)."""
+        if self.mode == "projection":
+            return ProjectionController(self.levels, self.damping, self.compensation)
+        backend = make_backend(self.solver, self.tolerance)
+        return QPController(self.levels, self.constraints, backend, self.regularization)

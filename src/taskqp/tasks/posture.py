@@ -1,0 +1,63 @@
+"""Posture and damping regularisation in joint space."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..errors import ConfigError
+from ..frame import Frame
+from .base import Task, TaskTerm
+
+
+@dataclass
+class Posture(Task):
+    """Pull the joints towards a target posture: q_dot ~ gain * (q_ref - q), per joint scaled
+    by 1 / range so that every joint counts alike.
+
+    Attributes:
+        target: ``"center"`` (middle of the joint range), ``"initial"`` (the scenario's q0,
+            fixed on the first cycle) or an explicit (nq,) posture [rad].
+        gain: [1/s].
+        weight: weight inside its priority level.
+    """
+
+    target: Literal["center", "initial"] | ArrayLike = "center"
+    gain: float = 1.0
+    weight: float = 1.0
+
+    def __post_init__(self) -> None:
+        self._q_ref: NDArray[np.float64] | None = None
+        if isinstance(self.target, str) and self.target not in ("center", "initial"):
+            raise ConfigError("Posture.target", self.target, "'center', 'initial' or a posture")
+
+    def compute(self, frame: Frame) -> TaskTerm:
+        robot = frame.robot
+        if self._q_ref is None or len(self._q_ref) != robot.nq:
+            if isinstance(self.target, str) and self.target == "center":
+                lo, hi = robot.q_lower, robot.q_upper
+                self._q_ref = np.where(np.isfinite(lo + hi), 0.5 * (lo + hi), 0.0)
+            elif isinstance(self.target, str):
+                self._q_ref = frame.q.copy()
+            else:
+                self._q_ref = np.asarray(self.target, dtype=float)
+            span = robot.q_upper - robot.q_lower
+            self._scale = np.where(np.isfinite(span) & (span > 0), 1.0 / span, 1.0)
+            self._A = np.diag(self._scale)
+        b = self._scale * self.gain * (self._q_ref - frame.q)
+        return TaskTerm(self._A, b)
+
+
+@dataclass
+class Damping(Task):
+    """Small joint velocities: q_dot ~ 0. As the lowest level it selects the minimum-norm
+    solution, as the pseudo-inverse does."""
+
+    weight: float = 1.0
+
+    def compute(self, frame: Frame) -> TaskTerm:
+        nv = frame.robot.nv
+        return TaskTerm(np.eye(nv), np.zeros(nv))

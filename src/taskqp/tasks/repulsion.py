@@ -1,0 +1,115 @@
+"""Dynamic repulsive field on the end effector (eqs. 17-20).
+
+This is the dynamic potential of Park et al. (2008) / Hoffmann et al. (2009) with the
+pseudo-distance in place of the distance:
+
+    U = (-cos theta)^beta |v| g(S)   for theta in (pi/2, pi], else 0          # eq. 17
+    F = -grad_x U                                                            # eq. 18
+    cos theta = v . x / (|v| |x|),  x = x_ee - c                             # eq. 19
+
+with g(S) = 1/S as printed (``cutoff="hard"``: the field jumps to zero at the threshold) or
+g(S) = 1/S - 1/S_th (``cutoff="smooth"``, the default: continuous at the threshold, like the
+classical field of eq. 15). The velocity adjustment is Delta x_adj = scale * F, summed over
+obstacles and capped at ``max_speed``; it is added to the end-effector reference (coherent
+reading) or to the avoidance velocity x0_dot (eq. 20 as printed), by the task that owns it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import ConfigError
+from ..frame import Frame
+
+
+@dataclass
+class DynamicRepulsion:
+    """Velocity adjustment Delta x_adj from the dynamic repulsive field.
+
+    Attributes:
+        beta: exponent on -cos(theta) (eq. 17), >= 1.
+        scale: gain [m] from F [1/s] to Delta x_adj [m/s].
+        threshold: pseudo-distance S_p at and beyond which the field is zero.
+        cutoff: ``"smooth"`` (g = 1/S - 1/S_th) or ``"hard"`` (g = 1/S, eq. 17 as printed).
+        velocity: which v drives the field: ``"command"`` (x_d_dot + K_e e, default) or
+            ``"measured"`` (the end effector's velocity under the previous command; it feeds
+            Delta x_adj back on itself and chatters).
+        max_speed: cap on |Delta x_adj| [m/s].
+        min_S: floor on S_p in the field (keeps it finite inside an obstacle).
+    """
+
+    beta: float = 2.0
+    scale: float = 0.05
+    threshold: float = 3.0
+    cutoff: Literal["smooth", "hard"] = "smooth"
+    velocity: Literal["command", "measured"] = "command"
+    max_speed: float = 0.5
+    min_S: float = 0.05
+
+    def __post_init__(self) -> None:
+        if not self.beta >= 1:
+            raise ConfigError("DynamicRepulsion.beta", self.beta, "a number >= 1")
+        if not self.threshold > 0:
+            raise ConfigError("DynamicRepulsion.threshold", self.threshold, "a positive S")
+        if self.cutoff not in ("smooth", "hard"):
+            raise ConfigError("DynamicRepulsion.cutoff", self.cutoff, "'smooth' or 'hard'")
+        if self.velocity not in ("command", "measured"):
+            raise ConfigError("DynamicRepulsion.velocity", self.velocity,
+                              "'command' or 'measured'")
+
+    def field(
+        self,
+        x: NDArray[np.float64],
+        v: NDArray[np.float64],
+        S: NDArray[np.float64],
+        grad_S: NDArray[np.float64],
+        centers: NDArray[np.float64],
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Potential U (O,) and force F (O, 3) [1/s] per obstacle at point x (3,), velocity v."""
+        O = len(S)
+        U, F = np.zeros(O), np.zeros((O, 3))
+        speed = float(np.linalg.norm(v))
+        if O == 0 or speed == 0.0:
+            return U, F
+        rel = x[None, :] - centers  # eq. 19: x relative to each obstacle
+        dist = np.linalg.norm(rel, axis=1)
+        cos = rel @ v / (speed * dist)  # eq. 19
+        Sc = np.maximum(S, self.min_S)
+        on = (cos < 0.0) & (S < self.threshold)  # theta in (pi/2, pi], inside the zone
+        if not np.any(on):
+            return U, F
+        if self.cutoff == "smooth":
+            g = 1.0 / Sc - 1.0 / self.threshold
+        else:
+            g = 1.0 / Sc
+        dg = -1.0 / Sc**2 * (S > self.min_S)  # g'(S); constant below the floor
+        grad_cos = v[None, :] / (speed * dist[:, None]) - (
+            cos[:, None] * rel / dist[:, None] ** 2
+        )
+        mc = np.where(on, -cos, 0.0)
+        U = mc**self.beta * speed * g * on  # eq. 17
+        # eq. 18: F = -dU/dx = beta (-c)^(beta-1) |v| g grad(c) - (-c)^beta |v| g'(S) grad(S)
+        F = (self.beta * mc[:, None] ** (self.beta - 1.0) * speed * g[:, None] * grad_cos
+             - (mc**self.beta * speed * dg)[:, None] * grad_S) * on[:, None]
+        return U, F
+
+    def adjustment(self, frame: Frame, v_command: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Delta x_adj (3,) [m/s] at the frame's end effector; also stored in frame.force."""
+        if frame.n_obstacles == 0:
+            return np.zeros(3)
+        S, grad = frame.ee_pseudo_distance()
+        if self.velocity == "measured":
+            v = frame.J_ee @ frame.qdot_prev
+        else:
+            v = v_command
+        _, F = self.field(frame.x_ee, v, S, grad, frame.field.center)
+        dx = self.scale * F.sum(axis=0)
+        n = float(np.linalg.norm(dx))
+        if n > self.max_speed:
+            dx *= self.max_speed / n
+        frame.force = dx
+        return dx

@@ -1,0 +1,20 @@
+"""Eq. 25 in its coherent reading: the repulsion Delta x_adj moves the end-effector reference.
+
+    q_dot = J^+ (xd_dot + K_e e + Delta x_adj) + (J0 N)^+ (x0_dot - J0 q_dot_1)
+
+with q_dot_1 the first term (exact recursive null-space projection) and K_e of eq. 28.
+"""
+
+from taskqp import Stack
+from taskqp.tasks import AdaptiveGain, DynamicRepulsion, LinkAvoidance, Tracking
+
+
+def stack(scenario):
+    repulsion = DynamicRepulsion(beta=2.0, scale=0.05, threshold=scenario.threshold)
+    return Stack(
+        mode="projection",
+        levels=[
+            [Tracking(gain=AdaptiveGain(k=(400, 400, 0), k0=(0, 0, 1)), repulsion=repulsion)],
+            [LinkAvoidance(threshold=scenario.threshold, v_max=0.1)],
+        ],
+    )

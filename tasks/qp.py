@@ -1,0 +1,31 @@
+"""The default controller: a strict two-level QP.
+
+Level 1 tracks the reference (feed-forward, error feedback, dynamic repulsion on the end
+effector) with a little joint damping; level 2 spends the remaining freedom on staying near the
+start posture. The pseudo-distance (eq. 11) and the joint limits are hard constraints.
+Why these numbers: docs/tuning.md.
+"""
+
+from taskqp import Stack
+from taskqp.constraints import JointPositionLimits, JointVelocityLimits, PseudoDistance
+from taskqp.tasks import AdaptiveGain, Damping, DynamicRepulsion, Posture, Tracking
+
+
+def stack(scenario):
+    tracking = Tracking(
+        gain=AdaptiveGain(k=(400, 400, 400), k0=(50, 50, 50)),  # K_e = diag(50 + 400|e|) 1/s
+        repulsion=DynamicRepulsion(beta=2.0, scale=0.05, threshold=scenario.threshold),
+    )
+    return Stack(
+        mode="qp",
+        solver="proxqp",
+        levels=[
+            [tracking, Damping(weight=1e-3)],
+            [Posture(target="initial", gain=1.0)],
+        ],
+        constraints=[
+            PseudoDistance(bound=0.2, activation=scenario.threshold, gain=50.0),  # S >= 0.2
+            JointPositionLimits(gain=20.0),
+            JointVelocityLimits(),
+        ],
+    )

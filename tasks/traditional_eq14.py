@@ -1,0 +1,20 @@
+"""Traditional null-space avoidance, eq. 14:
+
+    q_dot = J^+ x_dot + (J0 N)^+ (x0_dot - J0 J^+ x_dot)
+
+Level 1 tracks the reference's velocity (no error feedback, as printed); level 2 moves the link
+point closest to any obstacle away from it (eq. 23) while S is below the threshold.
+"""
+
+from taskqp import Stack
+from taskqp.tasks import ConstantGain, LinkAvoidance, Tracking
+
+
+def stack(scenario):
+    return Stack(
+        mode="projection",
+        levels=[
+            [Tracking(gain=ConstantGain(0.0))],  # x_dot = xd_dot
+            [LinkAvoidance(threshold=scenario.threshold, v_max=0.1)],  # x0_dot, eq. 23
+        ],
+    )
