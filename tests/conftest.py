@@ -24,3 +24,20 @@ def random_q(robot, rng, n):
     lo = np.where(np.isfinite(robot.q_lower), robot.q_lower, -np.pi)
     hi = np.where(np.isfinite(robot.q_upper), robot.q_upper, np.pi)
     return lo + (hi - lo) * rng.random((n, robot.nq))
+
+
+def well_conditioned_frames(paper, n, seed=11):
+    """Frames whose closest link point is off the last link and whose J0 N has full rank
+    (sigma_min > 0.05), so that the pseudo-inverses of eq. 14 are unambiguous."""
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        f = Frame(paper.robot, paper.obstacles, paper.reference, paper.dt)
+        q = paper.q0 + rng.uniform(-0.4, 0.4, 7)
+        f.update(q, float(rng.uniform(0.2, 2.8)))
+        li, oi, _ = f.closest_pair()
+        J0 = f.pair_jacobian(np.array([li]), np.array([oi]))[0]
+        N = np.eye(7) - np.linalg.pinv(f.J_ee) @ f.J_ee
+        if li < 3 and np.linalg.svd(J0 @ N, compute_uv=False).min() > 0.05:
+            out.append(f)
+    return out

@@ -11,6 +11,7 @@ place and warm-started from its previous solution; any other name goes through
 
 from __future__ import annotations
 
+import warnings
 from typing import Protocol
 
 import numpy as np
@@ -21,6 +22,12 @@ from numpy.typing import NDArray
 from ..errors import SolverNotFound
 
 _INF = 1e20
+
+# qpsolvers converts dense matrices for sparse solvers (osqp) and says so on every call; the
+# problems here are 7-dimensional and dense by nature, so the note is noise for our users.
+warnings.filterwarnings("ignore", message="Converted matrix", module="qpsolvers")
+warnings.filterwarnings("ignore", message="The default value of raise_error",
+                        category=PendingDeprecationWarning)
 
 
 class QPBackend(Protocol):

@@ -1,0 +1,68 @@
+"""The prioritised QP against the exact projection, and its strictness."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from taskqp.constraints import JointVelocityLimits, PseudoDistance
+from taskqp.controllers import ProjectionController, QPController, make_backend
+from taskqp.frame import Frame
+from taskqp.tasks import ConstantGain, Damping, LinkAvoidance, Posture, Tracking
+
+from ..conftest import well_conditioned_frames
+
+SOLVERS = ["proxqp", "qpsolvers:proxqp", "osqp", "daqp"]
+
+
+def _frames(paper, n=6):
+    return well_conditioned_frames(paper, n, seed=7)
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_two_level_qp_equals_projection_without_active_inequalities(paper, solver):
+    levels = [[Tracking(gain=ConstantGain(0.5))], [LinkAvoidance(threshold=1e6, v_max=0.1)]]
+    proj = ProjectionController(levels, damping=0.0)
+    qp = QPController(levels, [JointVelocityLimits()], make_backend(solver, 1e-10))
+    checked = 0
+    for f in _frames(paper, 12):
+        expected = proj.solve(f)
+        if np.any(np.abs(expected) > 0.9 * f.robot.v_max):
+            continue  # the velocity box would be active
+        got = qp.solve(f)
+        assert qp.last_ok
+        assert np.max(np.abs(got - expected)) < 1e-6, solver
+        checked += 1
+    assert checked >= 4
+
+def test_lower_level_never_degrades_upper_level(paper):
+    """Strict priorities: the posture level changes q_dot but not the tracking residual."""
+    track = Tracking(gain=ConstantGain(5.0))
+    cons = [PseudoDistance(activation=1e6, bound=-0.5), JointVelocityLimits(scale=0.2)]
+    one = QPController([[track]], cons, make_backend("proxqp"))
+    two = QPController([[track], [Posture(target="center", gain=5.0)]], cons,
+                       make_backend("proxqp"))
+    for f in _frames(paper):
+        q1, q2 = one.solve(f), two.solve(f)
+        r1 = np.linalg.norm(f.J_ee @ q1 - track.compute(f).b)
+        r2 = np.linalg.norm(f.J_ee @ q2 - track.compute(f).b)
+        assert r2 <= r1 + 1e-6
+        assert np.linalg.norm(q1 - q2) > 1e-4  # the second level did something
+
+
+def test_constraints_hold(paper):
+    track = Tracking(gain=ConstantGain(5.0))
+    cons = [PseudoDistance(activation=1e6, bound=0.2), JointVelocityLimits(scale=0.3)]
+    qp = QPController([[track, Damping(weight=1e-6)]], cons, make_backend("proxqp"))
+    for f in _frames(paper):
+        qdot = qp.solve(f)
+        G, h = cons[0].rows(f)
+        assert np.all(G @ qdot <= h + 1e-6)
+        assert np.all(np.abs(qdot) <= 0.3 * f.robot.v_max + 1e-6)
+
+
+def test_unknown_solver_names_available_ones():
+    from taskqp.errors import SolverNotFound
+
+    with pytest.raises(SolverNotFound, match="available: .*osqp"):
+        make_backend("gurobi_but_not_installed")

@@ -1,0 +1,60 @@
+"""Minimum of S over a segment (eqs. 4-8) against brute-force sampling, all pairs at once."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from taskqp.geometry import Hyperquadric, PairField
+
+from .test_hyperquadric import hyperquadrics
+
+pt = st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1))
+SAMPLES = np.linspace(0.0, 1.0, 20001)
+
+
+def brute(o, a, b, r):
+    pts = a[None] + SAMPLES[:, None] * (b - a)[None]
+    S = o.pseudo_distance(pts, radius=r)
+    i = int(np.argmin(S))
+    return S[i], SAMPLES[i]
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(hyperquadrics, min_size=1, max_size=3), st.lists(st.tuples(pt, pt), min_size=1,
+       max_size=3), st.floats(0.0, 0.05))
+def test_segment_minimum_matches_brute_force(obstacles, segs, r):
+    obstacles = [Hyperquadric(f"o{i}", o.center, o.semi_axes, o.exponents, o.rotation)
+                 for i, o in enumerate(obstacles)]
+    a = np.array([s[0] for s in segs])
+    b = np.array([s[1] for s in segs])
+    field = PairField(obstacles, np.full(len(segs), r))
+    res = field.evaluate(a, b)
+    for li in range(len(segs)):
+        for oi, o in enumerate(obstacles):
+            S_bf, _ = brute(o, a[li], b[li], r)
+            # the closed form / bisection is never worse than the sampled minimum ...
+            assert res.S[li, oi] <= S_bf + 1e-9 * (1 + abs(S_bf))
+            # ... and is the value of S at the point it returns, on the segment
+            p = res.point[li, oi]
+            assert np.isclose(o.pseudo_distance(p, radius=r), res.S[li, oi], rtol=1e-9,
+                              atol=1e-9)
+            lam = res.lam[li, oi]
+            assert 0.0 <= lam <= 1.0
+            assert np.allclose(p, a[li] + lam * (b[li] - a[li]), atol=1e-9)
+            # the sampled minimum is close (grid pitch 5e-5 of the segment)
+            assert res.S[li, oi] >= S_bf - 1e-3 * (1 + abs(S_bf))
+            assert np.allclose(res.grad[li, oi], o.gradient(p, radius=r), rtol=1e-9, atol=1e-9)
+
+
+def test_clamping_cases_of_eqs_7_8():
+    """lambda* <= 0 gives A_i, lambda* >= 1 gives B_i (not A_i, as eq. 8 prints)."""
+    o = Hyperquadric.sphere("s", (0, 0, 0), 0.1)
+    f = PairField([o], np.array([0.0, 0.0, 0.0]))
+    a = np.array([[1.0, 0, 0], [-2.0, 0, 0], [-1.0, 0.5, 0]])
+    b = np.array([[2.0, 0, 0], [-1.0, 0, 0], [1.0, 0.5, 0]])
+    res = f.evaluate(a, b)
+    assert np.allclose(res.lam[:, 0], [0.0, 1.0, 0.5])
+    assert np.allclose(res.point[:, 0], [[1, 0, 0], [-1, 0, 0], [0, 0.5, 0]])
+    assert np.allclose(res.S[:, 0], [99.0, 99.0, 24.0])

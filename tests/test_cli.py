@@ -1,0 +1,79 @@
+"""The command line, driven as a user would."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def taskqp(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "taskqp.cli", *args], capture_output=True,
+                          text=True, cwd=cwd or ROOT, timeout=600)
+
+
+def test_run_writes_recording_metrics_and_summary(tmp_path):
+    r = taskqp("run", "--duration", "0.3", "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    for key in ["scenario", "stack", "mode", "solver", "dt", "steps", "initial_ee_position",
+                "tracking_error", "obstacles", "collided", "joint_limits",
+                "max_joint_acceleration", "cycle_time_us", "infeasible_cycles"]:
+        assert key in m
+    assert m["scenario"] == "paper_iiwa14" and m["stack"] == "qp" and m["steps"] == 300
+    assert set(m["tracking_error"]) >= {"max", "rms", "final"}
+    assert {"name", "min_pseudo_distance", "min_clearance", "collision_intervals"} <= set(
+        m["obstacles"][0])
+    assert (tmp_path / "recording.rrd").stat().st_size > 10_000
+    assert "tracking error" in r.stdout and "obstacle_3" in r.stdout
+    assert len(r.stdout.splitlines()) < 25  # one screen
+
+
+def test_run_from_outside_the_repository(tmp_path):
+    r = taskqp("run", "--duration", "0.05", "--out", str(tmp_path / "o"), "--no-recording",
+               cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "o" / "metrics.json").exists()
+
+
+@pytest.mark.parametrize("args, words", [
+    (["run", "--solver", "nope"], ["solver", "'nope'", "available"]),
+    (["run", "no_such_scenario"], ["scenario", "no_such_scenario", "paper_iiwa14"]),
+    (["run", "--tasks", "missing.py"], ["tasks", "missing.py"]),
+    (["run", "--dt", "-1"], ["--dt", "-1"]),
+    (["run", "--dt", "5"], ["dt", "duration"]),
+])
+def test_bad_input_is_one_line_and_status_2(args, words, tmp_path):
+    r = taskqp(*args, "--out", str(tmp_path))
+    assert r.returncode == 2
+    assert "Traceback" not in r.stderr
+    last = r.stderr.strip().splitlines()[-1]
+    for w in words:
+        assert w in last, (w, last)
+
+
+def test_config_with_syntax_error(tmp_path):
+    bad = tmp_path / "broken.py"
+    bad.write_text("def stack(scenario):\n    return Stack(\n")
+    r = taskqp("run", "--tasks", str(bad), "--out", str(tmp_path))
+    assert r.returncode == 2 and "syntax error at line" in r.stderr
+    assert "Traceback" not in r.stderr
+    nofn = tmp_path / "nofn.py"
+    nofn.write_text("x = 1\n")
+    r = taskqp("run", "--tasks", str(nofn), "--out", str(tmp_path))
+    assert r.returncode == 2 and "stack()" in r.stderr
+
+
+def test_compare_writes_table_and_figure(tmp_path):
+    r = taskqp("compare", "--tasks", "traditional_eq14", "qp", "--duration", "0.2",
+               "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    png = tmp_path / "compare.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
+    assert "traditional_eq14" in r.stdout and "qp" in r.stdout
+    assert len(json.loads((tmp_path / "compare.json").read_text())) == 2

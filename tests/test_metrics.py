@@ -1,0 +1,61 @@
+"""Metrics: collisions between control samples are not missed; limits are measured."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import taskqp
+from taskqp import Stack
+from taskqp.metrics import compute_metrics, fine_clearance, intervals
+from taskqp.simulate import Result
+from taskqp.tasks import ConstantGain, Tracking
+
+
+def _result(sc, qs, dt):
+    T = len(qs) - 1
+    n = sc.robot.nv
+    return Result(
+        scenario=sc, stack=Stack(levels=[[Tracking(gain=ConstantGain(0.0))]], mode="projection",
+                                 name="synthetic"),
+        t=np.arange(T + 1) * dt, q=qs, qdot=np.diff(qs, axis=0) / dt,
+        x_ee=np.array([sc.robot.ee_position(q) for q in qs]), x_d=np.zeros((T + 1, 3)),
+        S_min=np.full((T + 1, len(sc.obstacles)), 10.0), force=np.zeros((T, 3)),
+        cycle_time=np.full(T, 1e-5), ok=np.ones(T, bool))
+
+
+def test_collision_between_two_samples_is_found(paper):
+    """One coarse step swings the flange straight through a small sphere that neither end
+    sample touches; the fine grid must see it."""
+    robot = paper.robot
+    q_a = paper.q0.copy()
+    q_b = q_a.copy()
+    q_b[0] += 0.3  # turn the base: the flange sweeps an arc of ~0.13 m
+    mid = robot.ee_position(0.5 * (q_a + q_b))
+    sphere = taskqp.Sphere("ball", center=mid, radius=0.01)
+    sc = taskqp.Scenario(name="sweep", robot=robot, q0=q_a, obstacles=[sphere],
+                         reference=paper.reference, dt=0.1, duration=0.1)
+    res = _result(sc, np.array([q_a, q_b]), 0.1)
+    a, b, _ = robot.segments_batch(res.q)
+    ends = taskqp.geometry.clearance(a, b, robot.radii, [sphere]).min(axis=1)
+    assert np.all(ends > 0)  # both samples are clear ...
+    t, c = fine_clearance(res)
+    assert c.min() < -0.02  # ... but the motion between them is not
+    m = compute_metrics(res)
+    assert m["collided"] and m["obstacles"][0]["collision_intervals"]
+
+
+def test_intervals():
+    t = np.arange(10) * 0.1
+    bad = np.array([0, 1, 1, 0, 0, 1, 0, 0, 1, 1], bool)
+    assert intervals(t, bad) == [[0.1, 0.2], [0.5, 0.5], [0.8, 0.9]]
+    assert intervals(t, np.zeros(10, bool)) == []
+
+
+def test_limit_metrics(paper):
+    qs = np.array([paper.q0, paper.q0 + 0.001, paper.q0 + 0.003])
+    qs[2, 3] = paper.robot.q_upper[3] + 0.05
+    m = compute_metrics(_result(paper, qs, 0.001))
+    assert np.isclose(m["joint_limits"]["max_position_excess"], 0.05)
+    vr = np.abs(np.diff(qs, axis=0) / 0.001) / paper.robot.v_max
+    assert np.isclose(m["joint_limits"]["max_velocity_ratio"], vr.max())
+    assert m["steps"] == paper.steps and m["stack"] == "synthetic"
