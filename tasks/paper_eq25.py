@@ -12,7 +12,7 @@ from taskqp.tasks import AdaptiveGain, DynamicRepulsion, LinkAvoidance, Tracking
 
 
 def stack(scenario):
-    repulsion = DynamicRepulsion(beta=2.0, scale=0.05, threshold=scenario.threshold)
+    repulsion = DynamicRepulsion(beta=2.0, scale=0.05, threshold=scenario.threshold, max_speed=1.5)
     return Stack(
         mode="projection",
         compensation="feedforward",  # J0 J^+ xd_dot, as printed

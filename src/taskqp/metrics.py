@@ -137,4 +137,5 @@ def compute_metrics(res: Result) -> dict[str, Any]:
             "max": float(ct.max()),
         },
         "infeasible_cycles": int(np.sum(~res.ok)),
+        "degraded_cycles": int(np.sum(res.degraded)),
     }

@@ -32,7 +32,8 @@ class Result:
         S_min: (T + 1, O) minimum pseudo-distance of the arm to each obstacle (eq. 9).
         force: (T, 3) repulsive velocity adjustment Delta x_adj [m/s].
         cycle_time: (T,) controller time per cycle (frame update + solve) [s].
-        ok: (T,) False where the solver failed.
+        ok: (T,) False where the first level failed (no valid command this cycle).
+        degraded: (T,) True where a lower level failed and the levels above stood.
         metrics: the metrics.json dictionary.
     """
 
@@ -47,6 +48,7 @@ class Result:
     force: NDArray[np.float64]
     cycle_time: NDArray[np.float64]
     ok: NDArray[np.bool_]
+    degraded: NDArray[np.bool_]
     metrics: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -98,6 +100,7 @@ def simulate(
         force=np.zeros((T, 3)),
         cycle_time=np.zeros(T),
         ok=np.ones(T, dtype=bool),
+        degraded=np.zeros(T, dtype=bool),
     )
     q = scenario.q0.copy()
     model = robot.model
@@ -116,6 +119,7 @@ def simulate(
         res.S_min[k] = frame.pairs.S.min(axis=0) if O else ()
         res.force[k] = frame.force
         res.ok[k] = controller.last_ok
+        res.degraded[k] = controller.last_degraded
         frame.qdot_prev = qdot
         q = pin.integrate(model, q, qdot * dt)
         if on_chunk is not None and k + 1 - last_flush >= chunk:

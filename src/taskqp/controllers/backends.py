@@ -53,6 +53,7 @@ class ProxqpBackend:
 
     def __init__(self, eps_abs: float = 1e-9, max_iter: int = 1000) -> None:
         self.eps_abs, self.max_iter = eps_abs, max_iter
+        self.retries = 0
         self._qps: dict[tuple[int, int, int], proxsuite.proxqp.dense.QP] = {}
         self._ok = (
             proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED,
@@ -83,9 +84,20 @@ class ProxqpBackend:
         else:
             qp.update(H=H, g=g, A=Ap, b=bp, C=Cp, l=lp, u=up, l_box=lb, u_box=ub)
         qp.solve()
-        x = qp.results.x
-        ok = qp.results.info.status in self._ok and bool(np.all(np.isfinite(x)))
-        return np.array(x), ok
+        ok = qp.results.info.status in self._ok and bool(np.all(np.isfinite(qp.results.x)))
+        if not ok:
+            # warm starts occasionally end in a false infeasibility certificate: retry once
+            # from scratch before giving up
+            qp = proxsuite.proxqp.dense.QP(n, n_eq, n_in, True)
+            s = qp.settings
+            s.eps_abs, s.eps_rel, s.max_iter = self.eps_abs, 0.0, self.max_iter
+            s.eps_primal_inf = s.eps_dual_inf = min(self.eps_abs, 1e-8)
+            s.verbose = False
+            qp.init(H=H, g=g, A=Ap, b=bp, C=Cp, l=lp, u=up, l_box=lb, u_box=ub)
+            qp.solve()
+            self.retries += 1
+            ok = qp.results.info.status in self._ok and bool(np.all(np.isfinite(qp.results.x)))
+        return np.array(qp.results.x), ok
 
 
 class QpsolversBackend:

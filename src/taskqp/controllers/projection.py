@@ -53,6 +53,7 @@ class ProjectionController:
         self.levels = [list(lv) for lv in levels]
         self.damping, self.compensation, self.rcond = damping, compensation, rcond
         self.last_ok = True
+        self.last_degraded = False
         self.solver = "pinv"
 
     def solve(self, frame: Frame) -> NDArray[np.float64]:
@@ -63,7 +64,8 @@ class ProjectionController:
         P = np.eye(nv)
         first = True
         for level in self.levels:
-            A, b, b_ff = stack_level(level, frame)
+            # regularisers only matter alone (min-norm, which the pseudo-inverse is already)
+            A, b, b_ff, _ = stack_level(level, frame, regularizers=False)
             if A.shape[0] == 0:
                 continue
             AP = A @ P

@@ -6,6 +6,7 @@ Level k solves
     s.t. A_j q_dot = A_j q_dot*_{k-1}   for every task row j of the levels above
          G q_dot <= h,  lb <= q_dot <= ub   (every constraint, at every level)
 
+Regularisers (e.g. Damping) add to their level's cost but reserve nothing below.
 Because a level's cost is strictly convex in A_j q_dot, all its optima share A_j q_dot, so the
 equalities keep exactly the optimal set of the levels above (strict priorities, not weights).
 The equality rows are orthonormalised by an SVD first, so that dependent rows (e.g. an
@@ -55,6 +56,7 @@ class QPController:
         self.eps = regularization
         self.rank_tol = rank_tol
         self.last_ok = True
+        self.last_degraded = False
 
     def constraint_rows(
         self, frame: Frame
@@ -80,10 +82,9 @@ class QPController:
         eye = self.eps * np.eye(nv)
         qdot = np.clip(np.zeros(nv), lb, ub)
         upper: list[NDArray[np.float64]] = []
-        ok = True
-        solved_any = False
+        ok, degraded, first = True, False, True
         for level in self.levels:
-            A, b, _ = stack_level(level, frame)
+            A, b, _, kept = stack_level(level, frame)
             if A.shape[0] == 0:
                 continue
             H = A.T @ A + eye
@@ -94,12 +95,16 @@ class QPController:
                 Aeq, beq = np.zeros((0, nv)), np.zeros(0)
             x, level_ok = self.backend.solve(H, g, Aeq, beq, G, h, lb, ub)
             if not level_ok:
-                ok = False
-                break  # keep the solution of the levels above
+                if first:
+                    ok = False  # no valid command: the (clipped) zero velocity stands
+                else:
+                    degraded = True  # keep the solution of the levels above
+                break
+            first = False
             qdot = x
-            solved_any = True
-            upper.append(A)
-        self.last_ok = ok and solved_any
+            if kept:
+                upper.append(A[:kept])
+        self.last_ok, self.last_degraded = ok, degraded
         return qdot
 
     def _equalities(

@@ -98,15 +98,14 @@ class PairField:
     # -- evaluation -----------------------------------------------------------------------
     def evaluate(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> PairState:
         """All L x O pairs for segments a (L, 3) -> b (L, 3)."""
+        if self.axis_aligned and self.all_quadric:
+            return self._evaluate_aligned_quadrics(a, b)
         N = self._to_local(a[:, None, :] - self.center[None, :, :])  # eq. 4: N, (L, O, 3)
         d = (b - a)[:, None, :]  # eq. 4: U = B_i - A_i, (L, 1, 3)
-        if self.axis_aligned:
-            U = d
-        else:
-            U = np.einsum("lxi,oij->loj", d, self.rotation)
-        W = self.W
-        num = np.einsum("lok,lok->lo", U * W, N)
-        den = np.einsum("lok,lok->lo", U * W, U)
+        U = d if self.axis_aligned else np.einsum("lxi,oij->loj", d, self.rotation)
+        UW = U * self.W
+        num = (UW * N).sum(axis=-1)
+        den = (UW * U).sum(axis=-1)
         with np.errstate(invalid="ignore", divide="ignore"):
             lam = np.where(den > 0, -num / den, 0.0)  # eq. 6
         np.clip(lam, 0.0, 1.0, out=lam)  # eqs. 7-8
@@ -115,12 +114,27 @@ class PairField:
             lam[:, self._hq] = self._bisect(N[:, self._hq], Ub, self._hq)
         u = N + lam[..., None] * U  # eq. 8: q_c in the obstacle frame
         if self.all_quadric:
-            S = np.einsum("lok,lok->lo", u * W, u) - 1.0  # eq. 2 / eq. 10
-            g_local = 2.0 * u * W
+            uW = u * self.W
+            S = (uW * u).sum(axis=-1) - 1.0  # eq. 2 / eq. 10
+            g_local = 2.0 * uW
         else:
             S, g_local = self._general(u)
         point = self._to_world(u) + self.center[None]
         return PairState(S=S, lam=lam, point=point, grad=self._to_world(g_local))
+
+    def _evaluate_aligned_quadrics(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> PairState:
+        """Fast path: spheres and axis-aligned ellipsoids (the common case)."""
+        W = self.W
+        N = a[:, None, :] - self.center[None, :, :]  # eq. 4: N
+        U = (b - a)[:, None, :]  # eq. 4: U
+        UW = U * W
+        den = (UW * U).sum(axis=-1)
+        lam = -(UW * N).sum(axis=-1) / np.maximum(den, 1e-300)  # eq. 6
+        np.clip(lam, 0.0, 1.0, out=lam)  # eqs. 7-8
+        u = N + lam[..., None] * U  # eq. 8
+        uW = u * W
+        S = (uW * u).sum(axis=-1) - 1.0  # eq. 2
+        return PairState(S=S, lam=lam, point=u + self.center[None], grad=2.0 * uW)
 
     def _general(self, u: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         s = u / self.H

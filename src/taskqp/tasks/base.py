@@ -39,6 +39,10 @@ class Task(ABC):
     """
 
     weight: float = 1.0
+    #: a regulariser shapes the solution of its own level but reserves nothing: the levels
+    #: below are not held to its rows (otherwise a damping task would use up every degree of
+    #: freedom and leave nothing to the levels below).
+    regularizer: bool = False
 
     @abstractmethod
     def compute(self, frame: Frame) -> TaskTerm:

@@ -53,10 +53,15 @@ class Posture(Task):
 
 @dataclass
 class Damping(Task):
-    """Small joint velocities: q_dot ~ 0. As the lowest level it selects the minimum-norm
-    solution, as the pseudo-inverse does."""
+    """Small joint velocities: q_dot ~ 0, a regulariser.
+
+    With a small weight beside other tasks it keeps their level from using large joint motions
+    for tiny gains; it reserves nothing for the levels below (``regularizer = True``). Alone as
+    the lowest level it selects the minimum-norm solution, as the pseudo-inverse does.
+    """
 
     weight: float = 1.0
+    regularizer: bool = True
 
     def compute(self, frame: Frame) -> TaskTerm:
         nv = frame.robot.nv

@@ -1,0 +1,61 @@
+"""One-at-a-time variations of the default QP stack on the paper scenario (docs/tuning.md).
+
+    .venv/bin/python docs/sweep_qp.py
+"""
+
+from __future__ import annotations
+
+import taskqp
+from taskqp import Stack
+from taskqp.constraints import JointPositionLimits, JointVelocityLimits, PseudoDistance
+from taskqp.tasks import AdaptiveGain, Damping, DynamicRepulsion, Posture, Tracking
+
+BASE = dict(k=400.0, k0=50.0, scale=0.05, damping=1e-3, posture="initial", posture_gain=1.0,
+            bound=0.2, barrier_gain=50.0)
+VARIANTS = [
+    ("default", {}),
+    ("damping 1e-4", dict(damping=1e-4)),
+    ("damping 1e-2", dict(damping=1e-2)),
+    ("no repulsion", dict(scale=0.0)),
+    ("repulsion scale 0.2", dict(scale=0.2)),
+    ("K_e = 50 (no quadratic part)", dict(k=0.0)),
+    ("K_e = 400|e| (eq. 28 in x, y)", dict(k0=0.0)),
+    ("posture: middle of the ranges", dict(posture="center")),
+    ("posture: middle, gain 0.3", dict(posture="center", posture_gain=0.3)),
+    ("posture gain 0.3", dict(posture_gain=0.3)),
+    ("barrier gain 200 1/s", dict(barrier_gain=200.0)),
+    ("bound S >= 0.5", dict(bound=0.5)),
+]
+
+
+def make(p: dict, threshold: float) -> Stack:
+    rep = DynamicRepulsion(beta=2.0, scale=p["scale"], threshold=threshold) if p["scale"] else None
+    return Stack(
+        levels=[[Tracking(gain=AdaptiveGain(k=(p["k"],) * 3, k0=(p["k0"],) * 3), repulsion=rep),
+                 Damping(weight=p["damping"])],
+                [Posture(target=p["posture"], gain=p["posture_gain"])]],
+        constraints=[PseudoDistance(bound=p["bound"], activation=threshold,
+                                    gain=p["barrier_gain"]),
+                     JointPositionLimits(gain=20.0), JointVelocityLimits()],
+        name="variant",
+    )
+
+
+def main() -> None:
+    sc = taskqp.load_scenario("paper_iiwa14")
+    head = (f"{'variant':<32} {'max err':>8} {'rms':>6} {'before act.':>11} {'final':>7} "
+            f"{'min S':>6} {'S obst. 2':>9} {'max acc':>8} {'v ratio':>7} {'infeas./degr.':>13}")
+    print(head)
+    for name, change in VARIANTS:
+        m = taskqp.simulate(sc, make(BASE | change, sc.threshold)).metrics
+        te = m["tracking_error"]
+        S = [o["min_pseudo_distance"] for o in m["obstacles"]]
+        print(f"{name:<32} {1e3 * te['max']:6.1f}mm {1e3 * te['rms']:4.1f}mm "
+              f"{1e3 * te['max_before_activation']:9.2f}mm {1e3 * te['final']:5.2f}mm "
+              f"{min(S):6.2f} {S[1]:9.2f} {m['max_joint_acceleration']:8.0f} "
+              f"{m['joint_limits']['max_velocity_ratio']:7.2f} {m['infeasible_cycles']:4d}/{m['degraded_cycles']:<3d}"
+              + ("  COLLIDES" if m["collided"] else ""), flush=True)
+
+
+if __name__ == "__main__":
+    main()
