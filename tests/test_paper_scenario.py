@@ -43,3 +43,13 @@ def test_default_qp_tracks_then_returns(runs):
     assert m["tracking_error"]["final"] < 5e-3
     # obstacle 3 lies on the path: no collision-free run can track it closer than R_s
     assert m["tracking_error"]["max"] > 0.06
+
+
+def test_panda_scene_with_ellipsoid_and_hyperquadric():
+    """Any example-robot-data arm, non-spherical obstacles: the default QP stays clear."""
+    sc = taskqp.load_scenario("panda_shelf")
+    m = taskqp.simulate(sc, taskqp.load_stack("qp", sc)).metrics
+    assert not m["collided"]
+    assert all(o["min_clearance"] > 0 for o in m["obstacles"])
+    assert m["joint_limits"]["max_position_excess"] == 0.0
+    assert m["tracking_error"]["final"] < 5e-3

@@ -90,7 +90,7 @@ def summary(m: dict[str, Any]) -> str:
         f"velocity up to {jl['max_velocity_ratio']:.2f} x limit   "
         f"max accel {m['max_joint_acceleration']:.0f} rad/s^2",
         f"  cycle time       median {ct['median']:.0f} us   p99 {ct['p99']:.0f} us   "
-        f"infeasible cycles {m['infeasible_cycles']}",
+        f"infeasible cycles {m['infeasible_cycles']} (degraded {m['degraded_cycles']})",
         f"  collided         {'YES' if m['collided'] else 'no'}",
     ]
     return "\n".join(lines)

@@ -57,7 +57,7 @@ def fine_clearance(res: Result) -> tuple[NDArray[np.float64], NDArray[np.float64
         qs = np.array([pin.interpolate(robot.model, res.q[k], res.q[k + 1], float(si))
                        for si in s])
         aa, bb, _ = robot.segments_batch(qs)
-        cs.append(clearance(aa, bb, radii, obstacles).min(axis=1))
+        cs.append(clearance(aa, bb, radii, obstacles, cutoff=c.min(axis=0)).min(axis=1))
         ts.append(res.t[k] + s * (res.t[k + 1] - res.t[k]))
     t = np.concatenate(ts)
     order = np.argsort(t, kind="stable")

@@ -16,6 +16,8 @@ cycle; the live viewer (``live=True``) receives the same chunks while the run go
 
 from __future__ import annotations
 
+import shutil
+import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -66,51 +68,83 @@ def blueprint(obstacle_names: list[str]) -> rrb.Blueprint:
 class Recorder:
     """Writes one run to ``path`` (and to a live viewer when ``live``), chunk by chunk.
 
-    Use as ``simulate(..., on_chunk=rec.chunk)`` and call :meth:`close` at the end.
+    Use as ``simulate(..., on_chunk=rec.chunk)`` and call :meth:`close` at the end. The file and
+    the live viewer are separate recording streams: a viewer that cannot be reached (no viewer
+    binary, no display) costs a one-line warning and never the file.
     """
 
     def __init__(self, path: str | Path | None, scenario_name: str, stack_name: str,
                  live: bool = False) -> None:
         self.path = Path(path) if path is not None else None
-        self.rec = rr.RecordingStream("taskqp")
-        self.rec.send_recording_name(f"{scenario_name} / {stack_name}")
-        self._names: list[str] = []
+        self._name = f"{scenario_name} / {stack_name}"
         self._live = live
-        self._stack = stack_name
+        self._streams: list[rr.RecordingStream] = []
+        self._live_stream: rr.RecordingStream | None = None
         self._started = False
 
     def _start(self, res: Result) -> None:
         sc = res.scenario
-        self._names = [o.name for o in sc.obstacles]
-        bp = blueprint(self._names)
-        sinks: list = []
+        names = [o.name for o in sc.obstacles]
+        bp = blueprint(names)
         if self.path is not None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            sinks.append(rr.FileSink(str(self.path)))
+            rec = rr.RecordingStream("taskqp")
+            rr.set_sinks(rr.FileSink(str(self.path)), default_blueprint=bp, recording=rec)
+            self._streams.append(rec)
         if self._live:
-            rr.spawn(connect=False, recording=self.rec)
-            sinks.append(rr.GrpcSink())
-        rr.set_sinks(*sinks, default_blueprint=bp, recording=self.rec)
-        log = self.rec.log
+            rec = rr.RecordingStream("taskqp")
+            try:
+                rr.spawn(connect=False, recording=rec, executable_path=_viewer_path())
+                rr.set_sinks(rr.GrpcSink(), default_blueprint=bp, recording=rec)
+                self._streams.append(rec)
+                self._live_stream = rec
+            except Exception as exc:  # no viewer binary: keep the file, say so
+                self._warn(exc)
+        for rec in self._streams:
+            rec.send_recording_name(self._name)
+        self._send_static(sc, names)
+        self._started = True
+
+    @staticmethod
+    def _warn(exc: BaseException) -> None:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else repr(exc)
+        print(f"taskqp: warning: live viewer unavailable ({first}); the file is still written",
+              file=sys.stderr)
+
+    def _send_static(self, sc, names: list[str]) -> None:  # type: ignore[no-untyped-def]
+        ts = np.linspace(0.0, sc.duration, 400)
+        items: list[tuple[str, object]] = []
         if sc.obstacles:
-            log("world/obstacles", rr.Ellipsoids3D(
+            items.append(("world/obstacles", rr.Ellipsoids3D(
                 centers=[o.center for o in sc.obstacles],
                 half_sizes=[o.semi_axes for o in sc.obstacles],
                 quaternions=[_quat_from_matrix(o.rotation) for o in sc.obstacles],
                 colors=[(230, 90, 60, 160)] * len(sc.obstacles),
-                labels=self._names, fill_mode="solid"), static=True)
-        ts = np.linspace(0.0, sc.duration, 400)
-        log("world/reference", rr.LineStrips3D([sc.reference.sample(ts)], radii=0.002,
-                                               colors=[(40, 40, 40)]), static=True)
-        log("plots/tracking_error", rr.SeriesLines(names=["|e|", "e_x", "e_y", "e_z"]),
-            static=True)
-        log("plots/pseudo_distance", rr.SeriesLines(names=[*self._names, "threshold"]),
-            static=True)
-        log("plots/joints", rr.SeriesLines(names=sc.robot.joint_names), static=True)
-        log("plots/force", rr.SeriesLines(names=["x", "y", "z"]), static=True)
-        log("plots/cycle_time_us", rr.SeriesLines(names=["cycle time"]), static=True)
-        log("plots/infeasible", rr.SeriesPoints(names=["infeasible"]), static=True)
-        self._started = True
+                labels=names, fill_mode="solid")))
+        items += [
+            ("world/reference", rr.LineStrips3D([sc.reference.sample(ts)], radii=0.002,
+                                                colors=[(40, 40, 40)])),
+            ("plots/tracking_error", rr.SeriesLines(names=["|e|", "e_x", "e_y", "e_z"])),
+            ("plots/pseudo_distance", rr.SeriesLines(names=[*names, "threshold"])),
+            ("plots/joints", rr.SeriesLines(names=sc.robot.joint_names)),
+            ("plots/force", rr.SeriesLines(names=["x", "y", "z"])),
+            ("plots/cycle_time_us", rr.SeriesLines(names=["cycle time"])),
+            ("plots/infeasible", rr.SeriesPoints(names=["infeasible"])),
+        ]
+        for rec in self._streams:
+            for entity, archetype in items:
+                rec.log(entity, archetype, static=True)  # type: ignore[arg-type]
+
+    def _send(self, entity: str, indexes: list, columns) -> None:  # type: ignore[no-untyped-def]
+        for rec in list(self._streams):
+            try:
+                rr.send_columns(entity, indexes=indexes, columns=columns, recording=rec)
+            except Exception as exc:
+                if rec is not self._live_stream:
+                    raise
+                self._warn(exc)
+                self._streams.remove(rec)
+                self._live_stream = None
 
     def chunk(self, res: Result, start: int, stop: int) -> None:
         """Send cycles [start, stop) of ``res``."""
@@ -120,32 +154,27 @@ class Recorder:
         k = np.arange(start, stop)
         t = res.t[k]
         idx = [rr.TimeColumn("step", sequence=k), rr.TimeColumn("sim_time", duration=t)]
-        send = rr.send_columns
-        r = self.rec
+        send = self._send
         e = res.x_d[k] - res.x_ee[k]
         send("plots/tracking_error", indexes=idx, columns=rr.Scalars.columns(
-            scalars=np.column_stack([np.linalg.norm(e, axis=1), e])), recording=r)
+            scalars=np.column_stack([np.linalg.norm(e, axis=1), e])))
         if sc.obstacles:
             S = np.column_stack([res.S_min[k], np.full(len(k), sc.threshold)])
-            send("plots/pseudo_distance", indexes=idx, columns=rr.Scalars.columns(scalars=S),
-                 recording=r)
-        send("plots/joints", indexes=idx, columns=rr.Scalars.columns(scalars=res.q[k]),
-             recording=r)
-        send("plots/force", indexes=idx, columns=rr.Scalars.columns(scalars=res.force[k]),
-             recording=r)
+            send("plots/pseudo_distance", indexes=idx, columns=rr.Scalars.columns(scalars=S))
+        send("plots/joints", indexes=idx, columns=rr.Scalars.columns(scalars=res.q[k]))
+        send("plots/force", indexes=idx, columns=rr.Scalars.columns(scalars=res.force[k]))
         send("plots/cycle_time_us", indexes=idx,
-             columns=rr.Scalars.columns(scalars=res.cycle_time[k] * 1e6), recording=r)
+             columns=rr.Scalars.columns(scalars=res.cycle_time[k] * 1e6))
         bad = k[~res.ok[k]]
         if len(bad):
             send("plots/infeasible", indexes=[rr.TimeColumn("step", sequence=bad),
                                               rr.TimeColumn("sim_time", duration=res.t[bad])],
-                 columns=rr.Scalars.columns(scalars=np.ones(len(bad))), recording=r)
-        send("world/ee", indexes=idx, columns=rr.Points3D.columns(positions=res.x_ee[k]),
-             recording=r)
+                 columns=rr.Scalars.columns(scalars=np.ones(len(bad))))
+        send("world/ee", indexes=idx, columns=rr.Points3D.columns(positions=res.x_ee[k]))
         send("world/ee_desired", indexes=idx,
-             columns=rr.Points3D.columns(positions=res.x_d[k]), recording=r)
+             columns=rr.Points3D.columns(positions=res.x_d[k]))
         send("world/force", indexes=idx, columns=rr.Arrows3D.columns(
-            origins=res.x_ee[k], vectors=res.force[k] * FORCE_VIS_SCALE), recording=r)
+            origins=res.x_ee[k], vectors=res.force[k] * FORCE_VIS_SCALE))
         # the 3D arm, every ARM_EVERY cycles
         ka = k[k % ARM_EVERY == 0]
         if len(ka):
@@ -159,18 +188,32 @@ class Recorder:
                                        rr.TimeColumn("sim_time", duration=res.t[ka])],
                  columns=rr.Capsules3D.columns(lengths=ln, radii=radii,
                                                translations=a.reshape(-1, 3),
-                                               quaternions=quat).partition([L] * len(ka)),
-                 recording=r)
+                                               quaternions=quat).partition([L] * len(ka)))
             # path so far, as a growing strip
             strips = [res.x_ee[: i + 1 : ARM_EVERY] for i in ka]
             send("world/ee_path", indexes=[rr.TimeColumn("step", sequence=ka),
                                            rr.TimeColumn("sim_time", duration=res.t[ka])],
-                 columns=rr.LineStrips3D.columns(strips=strips), recording=r)
+                 columns=rr.LineStrips3D.columns(strips=strips))
 
     def close(self) -> None:
-        """Flush and write the file's footer."""
-        self.rec.flush()
-        self.rec.disconnect()
+        """Flush and write the file's footer (a live viewer that stopped answering is dropped)."""
+        for rec in self._streams:
+            try:
+                rec.flush()
+                rec.disconnect()
+            except Exception as exc:
+                if rec is not self._live_stream:
+                    raise
+                self._warn(exc)
+        self._streams = []
+
+
+def _viewer_path() -> str | None:
+    """The ``rerun`` viewer next to this interpreter (a venv's bin/), else the one on PATH."""
+    here = Path(sys.executable).with_name("rerun")
+    if here.exists():
+        return str(here)
+    return shutil.which("rerun")
 
 
 def _quat_from_matrix(R: NDArray[np.float64]) -> NDArray[np.float64]:

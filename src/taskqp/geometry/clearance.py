@@ -72,8 +72,15 @@ def clearance(
     b: NDArray[np.float64],
     radii: NDArray[np.float64],
     obstacles: Sequence[Hyperquadric],
+    cutoff: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64]:
     """Surface clearance [m] of capsules a->b (T, L, 3) with radii (L,) to each obstacle.
+
+    Spheres are exact everywhere. For other shapes the exact (coal) or sampled value is computed
+    only where it can matter: where the capsule may touch the obstacle, and where it may be the
+    closest approach of the whole batch (or come below ``cutoff`` (O,), a minimum already
+    known from elsewhere). Elsewhere the entry is a lower bound (distance to the obstacle's
+    bounding sphere), so the minimum and the sign of every entry are exact.
 
     Returns:
         (T, L, O) array; negative values are penetration (for spheres: exact depth).
@@ -81,58 +88,64 @@ def clearance(
     T, L, _ = a.shape
     out = np.empty((T, L, len(obstacles)))
     for j, o in enumerate(obstacles):
+        d = _segment_point_distance(a, b, o.center[None, None, :]) - radii[None, :]
         if o.is_sphere:
-            d = _segment_point_distance(a, b, o.center[None, None, :])
-            out[:, :, j] = d - o.semi_axes[0] - radii[None, :]
-        elif o.is_quadric:
-            out[:, :, j] = _coal_ellipsoid(a, b, radii, o)
-        else:
-            out[:, :, j] = _sampled(a, b, radii, o)
+            out[:, :, j] = d - o.semi_axes[0]
+            continue
+        lower = d - float(np.linalg.norm(o.semi_axes))  # outside the bounding sphere
+        upper = d - float(o.semi_axes.min())  # the inscribed ball lies inside the obstacle
+        known = float(upper.min()) if cutoff is None else min(float(cutoff[j]), float(upper.min()))
+        need = lower <= max(known, 0.0)
+        out[:, :, j] = lower
+        ts, ls = np.nonzero(need)
+        if len(ts):
+            fn = _coal_ellipsoid if o.is_quadric else _sampled
+            out[ts, ls, j] = fn(a[ts, ls], b[ts, ls], radii[ls], o)
     return out
 
 
 def _coal_ellipsoid(
     a: NDArray[np.float64], b: NDArray[np.float64], radii: NDArray[np.float64], o: Hyperquadric
 ) -> NDArray[np.float64]:
+    """Exact clearance of capsules a->b (K, 3), radii (K,) to an ellipsoid, by coal's GJK."""
     shape = coal.Ellipsoid(*o.semi_axes)
     tf_o = coal.Transform3s(o.rotation, o.center)
     req, res = coal.DistanceRequest(), coal.DistanceResult()
-    T, L, _ = a.shape
-    out = np.empty((T, L))
+    out = np.empty(len(a))
     ez = np.array([0.0, 0.0, 1.0])
-    for li in range(L):
-        for t in range(T):
-            u = b[t, li] - a[t, li]
-            length = float(np.linalg.norm(u))
-            cap = coal.Capsule(float(radii[li]), length)
-            rot = _rotation_from_z(u / length if length > 0 else ez)
-            tf_c = coal.Transform3s(rot, 0.5 * (a[t, li] + b[t, li]))
-            res.clear()
-            out[t, li] = coal.distance(cap, tf_c, shape, tf_o, req, res)
+    for i in range(len(a)):
+        u = b[i] - a[i]
+        length = float(np.linalg.norm(u))
+        cap = coal.Capsule(float(radii[i]), length)
+        rot = _rotation_from_z(u / length if length > 0 else ez)
+        tf_c = coal.Transform3s(rot, 0.5 * (a[i] + b[i]))
+        res.clear()
+        out[i] = coal.distance(cap, tf_c, shape, tf_o, req, res)
     return out
 
 
 def _rotation_from_z(z: NDArray[np.float64]) -> NDArray[np.float64]:
     """A rotation whose third column is the unit vector z."""
-    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, z)
-    x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(z, x), z])
+    zx, zy, zz = float(z[0]), float(z[1]), float(z[2])
+    if abs(zx) < 0.9:  # x = e_x cross z, normalised
+        x = np.array([0.0, -zz, zy]) / np.hypot(zz, zy)
+    else:  # x = e_y cross z
+        x = np.array([zz, 0.0, -zx]) / np.hypot(zz, zx)
+    y = np.array([zy * x[2] - zz * x[1], zz * x[0] - zx * x[2], zx * x[1] - zy * x[0]])
+    return np.column_stack([x, y, z])
 
 
 def _sampled(
     a: NDArray[np.float64], b: NDArray[np.float64], radii: NDArray[np.float64], o: Hyperquadric
 ) -> NDArray[np.float64]:
-    pts = _surface_points(_key(o))  # (K, 3)
-    T, L, _ = a.shape
-    out = np.empty((T, L))
-    for t in range(T):
-        d = _segment_point_distance(a[t][:, None, :], b[t][:, None, :], pts[None, :, :])
-        dmin = d.min(axis=1)
-        # sign: inside if the axis of the capsule dips below the surface
-        u = b[t] - a[t]
-        lam = np.linspace(0.0, 1.0, 33)
-        samples = a[t][:, None, :] + lam[None, :, None] * u[:, None, :]
-        inside = (o.pseudo_distance(samples) < 0).any(axis=1)
-        out[t] = np.where(inside, -dmin, dmin) - radii
+    """Clearance of capsules a->b (K, 3) to a sampled hyperquadric surface (within its pitch)."""
+    pts = _surface_points(_key(o))  # (M, 3)
+    out = np.empty(len(a))
+    lam = np.linspace(0.0, 1.0, 33)
+    for i in range(len(a)):
+        dmin = _segment_point_distance(a[i][None], b[i][None], pts).min()
+        # sign: inside if the capsule's axis dips below the surface
+        axis = a[i][None] + lam[:, None] * (b[i] - a[i])[None]
+        inside = bool((o.pseudo_distance(axis) < 0).any())
+        out[i] = (-dmin if inside else dmin) - radii[i]
     return out

@@ -8,7 +8,7 @@ and U = B_i - A_i in the obstacle frame (eq. 4, with U read as B_i - A_i). For a
 
 clamped to [0, 1] (eqs. 7-8: lambda* <= 0 gives A_i, lambda* >= 1 gives B_i). For higher
 exponents S(lambda) is still convex (a sum of |affine|^(2k), 2k >= 2), so dS/dlambda is monotone
-and a vectorised bisection on its sign finds the minimiser to machine precision.
+and a vectorised bisection on its sign, finished by Newton steps, finds the minimiser.
 
 The closest point's gradient ``grad`` is dS/dx there; by the envelope theorem the derivative of
 the segment minimum with respect to the joints is grad^T J_p, with J_p the Jacobian of the
@@ -25,7 +25,8 @@ from numpy.typing import NDArray
 
 from .hyperquadric import Hyperquadric
 
-BISECTION_STEPS = 52  # 2^-52 of the segment: machine precision for lambda
+BISECTION_STEPS = 20  # bracket the minimiser of a non-quadric obstacle to 1e-6 ...
+NEWTON_STEPS = 5  # ... then converge quadratically (safeguarded)
 
 
 @dataclass
@@ -147,22 +148,38 @@ class PairField:
     def _bisect(
         self, N: NDArray[np.float64], U: NDArray[np.float64], idx: NDArray[np.intp]
     ) -> NDArray[np.float64]:
+        """Minimiser of the convex S(lambda) on [0, 1] from the monotone slope dS/dlambda:
+        bisection to a 1e-6 bracket, then Newton steps kept inside it (a step that leaves the
+        bracket is replaced by bisection)."""
         H = self.H[:, idx]
         e2 = 2.0 * self.expo[idx][None]
+        V = U / H
 
-        def slope(lam: NDArray[np.float64]) -> NDArray[np.float64]:
-            s = (N + lam[..., None] * U) / H
-            return np.sum(e2 * np.abs(s) ** (e2 - 1.0) * np.sign(s) * U / H, axis=-1)
+        def slopes(lam: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+            s = N / H + lam[..., None] * V
+            a = np.abs(s)
+            d1 = np.sum(e2 * a ** (e2 - 1.0) * np.sign(s) * V, axis=-1)
+            d2 = np.sum(e2 * (e2 - 1.0) * a ** (e2 - 2.0) * V * V, axis=-1)
+            return d1, d2
 
-        lo = np.zeros(N.shape[:2])
-        hi = np.ones(N.shape[:2])
-        d0, d1 = slope(lo), slope(hi)
-        for _ in range(BISECTION_STEPS):
+        d0, _ = slopes(np.zeros(N.shape[:2]))
+        d1, _ = slopes(np.ones(N.shape[:2]))
+        lo, hi = np.zeros(N.shape[:2]), np.ones(N.shape[:2])
+        for _ in range(BISECTION_STEPS):  # shrink the bracket to 2^-20 of the segment
             mid = 0.5 * (lo + hi)
-            pos = slope(mid) > 0
+            pos = slopes(mid)[0] > 0
             hi = np.where(pos, mid, hi)
             lo = np.where(pos, lo, mid)
         lam = 0.5 * (lo + hi)
+        for _ in range(NEWTON_STEPS):  # then Newton, kept inside the bracket
+            g1, g2 = slopes(lam)
+            pos = g1 > 0
+            hi = np.where(pos, lam, hi)
+            lo = np.where(pos, lo, lam)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                step = lam - g1 / g2
+            ok = (g2 > 0) & (step > lo) & (step < hi)
+            lam = np.where(ok, step, 0.5 * (lo + hi))
         lam = np.where(d0 >= 0, 0.0, lam)
         return np.where(d1 <= 0, 1.0, lam)
 
