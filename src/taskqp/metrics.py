@@ -97,6 +97,7 @@ def compute_metrics(res: Result) -> dict[str, Any]:
     vratio = np.abs(res.qdot) / robot.v_max
     acc = np.abs(np.diff(res.qdot, axis=0)) / dt if len(res.qdot) > 1 else np.zeros((1, 1))
     ct = res.cycle_time * 1e6
+    st = res.solve_time * 1e6
     return {
         "format_version": FORMAT_VERSION,
         "scenario": sc.name,
@@ -136,6 +137,7 @@ def compute_metrics(res: Result) -> dict[str, Any]:
             "p99": float(np.percentile(ct, 99)),
             "max": float(ct.max()),
         },
+        "solve_time_us": {"median": float(np.median(st)), "p99": float(np.percentile(st, 99))},
         "infeasible_cycles": int(np.sum(~res.ok)),
         "degraded_cycles": int(np.sum(res.degraded)),
     }

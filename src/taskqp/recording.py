@@ -8,7 +8,7 @@ Entities (all under two roots, with a default blueprint stored in the file):
   an arrow at the end effector);
 * ``plots/tracking_error`` (|e|, e_x, e_y, e_z [m]), ``plots/pseudo_distance`` (minimum S per
   obstacle and the threshold), ``plots/joints`` (q [rad]), ``plots/force`` ([m/s]),
-  ``plots/cycle_time_us``, ``plots/infeasible`` (1 on cycles where the solver failed).
+  ``plots/cycle_time_us`` (whole cycle and the solve alone), ``plots/infeasible`` (1 on cycles where the solver failed).
 
 Everything is sent with ``send_columns`` in chunks, so logging costs a few microseconds per
 cycle; the live viewer (``live=True``) receives the same chunks while the run goes on.
@@ -128,7 +128,7 @@ class Recorder:
             ("plots/pseudo_distance", rr.SeriesLines(names=[*names, "threshold"])),
             ("plots/joints", rr.SeriesLines(names=sc.robot.joint_names)),
             ("plots/force", rr.SeriesLines(names=["x", "y", "z"])),
-            ("plots/cycle_time_us", rr.SeriesLines(names=["cycle time"])),
+            ("plots/cycle_time_us", rr.SeriesLines(names=["cycle (frame + solve)", "solve"])),
             ("plots/infeasible", rr.SeriesPoints(names=["infeasible"])),
         ]
         for rec in self._streams:
@@ -163,8 +163,8 @@ class Recorder:
             send("plots/pseudo_distance", indexes=idx, columns=rr.Scalars.columns(scalars=S))
         send("plots/joints", indexes=idx, columns=rr.Scalars.columns(scalars=res.q[k]))
         send("plots/force", indexes=idx, columns=rr.Scalars.columns(scalars=res.force[k]))
-        send("plots/cycle_time_us", indexes=idx,
-             columns=rr.Scalars.columns(scalars=res.cycle_time[k] * 1e6))
+        send("plots/cycle_time_us", indexes=idx, columns=rr.Scalars.columns(
+            scalars=np.column_stack([res.cycle_time[k], res.solve_time[k]]) * 1e6))
         bad = k[~res.ok[k]]
         if len(bad):
             send("plots/infeasible", indexes=[rr.TimeColumn("step", sequence=bad),

@@ -32,6 +32,7 @@ class Result:
         S_min: (T + 1, O) minimum pseudo-distance of the arm to each obstacle (eq. 9).
         force: (T, 3) repulsive velocity adjustment Delta x_adj [m/s].
         cycle_time: (T,) controller time per cycle (frame update + solve) [s].
+        solve_time: (T,) the controller's share of it (tasks, constraints, solver) [s].
         ok: (T,) False where the first level failed (no valid command this cycle).
         degraded: (T,) True where a lower level failed and the levels above stood.
         metrics: the metrics.json dictionary.
@@ -47,6 +48,7 @@ class Result:
     S_min: NDArray[np.float64]
     force: NDArray[np.float64]
     cycle_time: NDArray[np.float64]
+    solve_time: NDArray[np.float64]
     ok: NDArray[np.bool_]
     degraded: NDArray[np.bool_]
     metrics: dict[str, Any] = field(default_factory=dict)
@@ -99,6 +101,7 @@ def simulate(
         S_min=np.empty((T + 1, O)),
         force=np.zeros((T, 3)),
         cycle_time=np.zeros(T),
+        solve_time=np.zeros(T),
         ok=np.ones(T, dtype=bool),
         degraded=np.zeros(T, dtype=bool),
     )
@@ -110,8 +113,11 @@ def simulate(
     for k in range(T):
         t0 = clock()
         frame.update(q, k * dt)
+        t1 = clock()
         qdot = controller.solve(frame)
-        res.cycle_time[k] = clock() - t0
+        t2 = clock()
+        res.cycle_time[k] = t2 - t0
+        res.solve_time[k] = t2 - t1
         res.q[k] = q
         res.qdot[k] = qdot
         res.x_ee[k] = frame.x_ee
