@@ -44,7 +44,8 @@ def _quat_z_to(d: NDArray[np.float64]) -> NDArray[np.float64]:
     return q / np.linalg.norm(q, axis=1, keepdims=True)
 
 
-def blueprint(obstacle_names: list[str]) -> rrb.Blueprint:
+def blueprint() -> rrb.Blueprint:
+    """The default layout: the 3D scene beside the time series."""
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Spatial3DView(origin="/world", name="arm and obstacles"),
@@ -85,7 +86,7 @@ class Recorder:
     def _start(self, res: Result) -> None:
         sc = res.scenario
         names = [o.name for o in sc.obstacles]
-        bp = blueprint(names)
+        bp = blueprint()
         if self.path is not None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             rec = rr.RecordingStream("taskqp")

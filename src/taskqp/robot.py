@@ -179,19 +179,6 @@ class RobotModel:
             ee[t] = oMi[self.ee_joint].act(self.ee_local)
         return a, b, ee
 
-    def lever_arm(self) -> float:
-        """An upper bound [m] on how far any capsule point lies from any joint axis.
-
-        Used by the metrics: a joint step dq moves every capsule point by at most
-        lever_arm * sum|dq| (plus sum|dq| for prismatic joints).
-        """
-        pin.forwardKinematics(self.model, self.data, pin.neutral(self.model))
-        pts = [self.data.oMi[c.joint].act(p) for c in self.capsules for p in (c.a, c.b)]
-        pts.append(self.data.oMi[self.ee_joint].act(self.ee_local))
-        origins = [self.data.oMi[j].translation for j in range(1, self.model.njoints)]
-        # the distance between two points of a chain does not depend on q
-        return float(max(np.linalg.norm(p - o) for p in pts for o in origins))
-
 
 # -- loading -----------------------------------------------------------------------------------
 def load_robot(

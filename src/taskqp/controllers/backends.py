@@ -60,6 +60,18 @@ class ProxqpBackend:
             proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE,
         )
 
+    def _new_qp(self, n: int, n_eq: int, n_in: int, warm: bool) -> proxsuite.proxqp.dense.QP:
+        qp = proxsuite.proxqp.dense.QP(n, n_eq, n_in, True)
+        s = qp.settings
+        if warm:  # must be set before init(): proxsuite 0.8.0 crashes when it is changed after
+            s.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        s.eps_abs, s.eps_rel, s.max_iter = self.eps_abs, 0.0, self.max_iter
+        # the default infeasibility thresholds (1e-4) misfire on problems whose optimum is a
+        # vertex of the box and the equality rows, as lower priority levels often are
+        s.eps_primal_inf = s.eps_dual_inf = min(self.eps_abs, 1e-8)
+        s.verbose = False
+        return qp
+
     def solve(self, H, g, A, b, C, u, lb, ub):  # type: ignore[no-untyped-def]
         n, n_eq, n_in = H.shape[0], A.shape[0], C.shape[0]
         key = (n, n_eq, n_in)
@@ -70,15 +82,7 @@ class ProxqpBackend:
         Cp, lp, up = (C, l_in, np.minimum(u, _INF)) if n_in else (None, None, None)
         qp = self._qps.get(key)
         if qp is None:
-            qp = proxsuite.proxqp.dense.QP(n, n_eq, n_in, True)
-            s = qp.settings
-            # must be set before init(): proxsuite 0.8.0 crashes when it is changed after
-            s.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-            s.eps_abs, s.eps_rel, s.max_iter = self.eps_abs, 0.0, self.max_iter
-            # the default infeasibility thresholds (1e-4) misfire on problems whose optimum is
-            # a vertex of the box and the equality rows, as lower priority levels often are
-            s.eps_primal_inf = s.eps_dual_inf = min(self.eps_abs, 1e-8)
-            s.verbose = False
+            qp = self._new_qp(n, n_eq, n_in, warm=True)
             qp.init(H=H, g=g, A=Ap, b=bp, C=Cp, l=lp, u=up, l_box=lb, u_box=ub)
             self._qps[key] = qp
         else:
@@ -88,11 +92,7 @@ class ProxqpBackend:
         if not ok:
             # warm starts occasionally end in a false infeasibility certificate: retry once
             # from scratch before giving up
-            qp = proxsuite.proxqp.dense.QP(n, n_eq, n_in, True)
-            s = qp.settings
-            s.eps_abs, s.eps_rel, s.max_iter = self.eps_abs, 0.0, self.max_iter
-            s.eps_primal_inf = s.eps_dual_inf = min(self.eps_abs, 1e-8)
-            s.verbose = False
+            qp = self._new_qp(n, n_eq, n_in, warm=False)
             qp.init(H=H, g=g, A=Ap, b=bp, C=Cp, l=lp, u=up, l_box=lb, u_box=ub)
             qp.solve()
             self.retries += 1

@@ -64,13 +64,13 @@ class LinkAvoidance(Task):
         return min(self.v_max * math.tanh(k * (1.0 - S / self.threshold)) / math.tanh(k),
                    self.v_max)
 
-    def active(self, frame: Frame) -> bool:
-        _, _, S = frame.closest_pair()
+    def active(self, S: float) -> bool:
+        """Whether the task acts at the closest pair's pseudo-distance S."""
         return S < self.threshold if self.profile == "tanh" else S > self.threshold
 
     def compute(self, frame: Frame) -> TaskTerm:
         li, oi, S = frame.closest_pair()
-        if li < 0 or not self.active(frame):
+        if li < 0 or not self.active(S):
             return TaskTerm.empty(frame.robot.nv)
         g = frame.pairs.grad[li, oi]
         n: NDArray[np.float64] = g / max(float(np.linalg.norm(g)), 1e-12)
