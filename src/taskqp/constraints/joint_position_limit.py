@@ -36,7 +36,6 @@ class JointPositionLimits(Constraint):
     def box(self, frame: Frame, lb: NDArray[np.float64], ub: NDArray[np.float64]) -> None:
         robot = frame.robot
         k = min(1.0, self.gain * frame.dt) / frame.dt
-        lo = k * (robot.q_lower + self.margin - frame.q)
-        hi = k * (robot.q_upper - self.margin - frame.q)
-        np.maximum(lb, np.where(np.isfinite(lo), lo, -np.inf), out=lb)
-        np.minimum(ub, np.where(np.isfinite(hi), hi, np.inf), out=ub)
+        # infinite limits give -inf / +inf here, which leave the box as it is
+        np.maximum(lb, k * (robot.q_lower + self.margin - frame.q), out=lb)
+        np.minimum(ub, k * (robot.q_upper - self.margin - frame.q), out=ub)

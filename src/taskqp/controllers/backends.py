@@ -55,10 +55,17 @@ class ProxqpBackend:
         self.eps_abs, self.max_iter = eps_abs, max_iter
         self.retries = 0
         self._qps: dict[tuple[int, int, int], proxsuite.proxqp.dense.QP] = {}
+        self._lower: dict[int, NDArray[np.float64]] = {}
         self._ok = (
             proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED,
             proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE,
         )
+
+    def _l_in(self, n_in: int) -> NDArray[np.float64]:
+        l_in = self._lower.get(n_in)
+        if l_in is None:
+            l_in = self._lower[n_in] = np.full(n_in, -_INF)
+        return l_in
 
     def _new_qp(self, n: int, n_eq: int, n_in: int, warm: bool) -> proxsuite.proxqp.dense.QP:
         qp = proxsuite.proxqp.dense.QP(n, n_eq, n_in, True)
@@ -75,11 +82,10 @@ class ProxqpBackend:
     def solve(self, H, g, A, b, C, u, lb, ub):  # type: ignore[no-untyped-def]
         n, n_eq, n_in = H.shape[0], A.shape[0], C.shape[0]
         key = (n, n_eq, n_in)
-        lb = np.maximum(lb, -_INF)
-        ub = np.minimum(ub, _INF)
-        l_in = np.full(n_in, -_INF)
+        lb = np.clip(lb, -_INF, _INF)
+        ub = np.clip(ub, -_INF, _INF)
         Ap, bp = (A, b) if n_eq else (None, None)
-        Cp, lp, up = (C, l_in, np.minimum(u, _INF)) if n_in else (None, None, None)
+        Cp, lp, up = (C, self._l_in(n_in), np.minimum(u, _INF)) if n_in else (None, None, None)
         qp = self._qps.get(key)
         if qp is None:
             qp = self._new_qp(n, n_eq, n_in, warm=True)

@@ -187,6 +187,10 @@ class PairField:
         self, x: NDArray[np.float64], link: int
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """S (P, O) and dS/dx (P, O, 3) at points x (P, 3) inflated by link ``link``'s radius."""
+        if self.axis_aligned and self.all_quadric:
+            u = x[:, None, :] - self.center[None]
+            uW = u * self.W[link][None]
+            return (uW * u).sum(axis=-1) - 1.0, 2.0 * uW  # eq. 2
         u = self._to_local(x[:, None, :] - self.center[None])
         H = np.broadcast_to(self.H[link][None], u.shape)
         if self.all_quadric:

@@ -72,9 +72,9 @@ class DynamicRepulsion:
         """Potential U (O,) and force F (O, 3) [1/s] per obstacle at point x (3,), velocity v."""
         O = len(S)
         U, F = np.zeros(O), np.zeros((O, 3))
-        speed = float(np.linalg.norm(v))
-        if O == 0 or speed == 0.0:
-            return U, F
+        speed = float(np.sqrt(v @ v))
+        if O == 0 or speed == 0.0 or not np.any(S < self.threshold):
+            return U, F  # the common case: nothing near, nothing to compute
         rel = x[None, :] - centers  # eq. 19: x relative to each obstacle
         dist = np.linalg.norm(rel, axis=1)
         cos = rel @ v / (speed * dist)  # eq. 19
