@@ -70,6 +70,12 @@ class Frame:
 
     def update(self, q: NDArray[np.float64], t: float) -> Frame:
         """Evaluate everything at configuration q (nq,) and time t [s]."""
+        self.update_kinematics(q, t)
+        self.update_distances()
+        return self
+
+    def update_kinematics(self, q: NDArray[np.float64], t: float) -> None:
+        """Positions and Jacobians of every point, and the reference (first half of update)."""
         robot, data = self.robot, self.robot.data
         self.q, self.t = q, t
         pin.computeJointJacobians(robot.model, data, q)  # FK + world Jacobian, once
@@ -94,12 +100,14 @@ class Frame:
         Jp = self.J_points
         self.a, self.b, self.x_ee = pts[:L], pts[L : 2 * L], pts[2 * L]
         self.J_a, self.J_b, self.J_ee = Jp[:L], Jp[L : 2 * L], Jp[2 * L]
-        self.pairs: PairState = self.field.evaluate(self.a, self.b)
         self.x_d, self.xd_dot = self.reference(t)
         self.force = np.zeros(3)
         self.ee_command = self.xd_dot
         self._ee_pd = None
-        return self
+
+    def update_distances(self) -> None:
+        """Every link x obstacle pair (second half of update)."""
+        self.pairs: PairState = self.field.evaluate(self.a, self.b)
 
     # -- derived quantities, computed on demand -----------------------------------------------
     def pair_jacobian(self, links: NDArray[np.intp], obstacles: NDArray[np.intp]) -> NDArray:

@@ -115,7 +115,7 @@ class QpsolversBackend:
         self.name = name
         self._opts: dict[str, float] = {}
         if name == "osqp":
-            self._opts = {"eps_abs": eps_abs, "eps_rel": 0.0, "polishing": True}
+            self._opts = {"eps_abs": eps_abs, "eps_rel": 0.0, "polishing": False, "verbose": False}
         elif name in ("proxqp",):
             self._opts = {"eps_abs": eps_abs, "eps_rel": 0.0}
 

@@ -1,0 +1,1 @@
+"""taskqp's benchmarks: ``python -m benchmarks [--quick] [--out DIR]`` (see docs/benchmarks.md)."""

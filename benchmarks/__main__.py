@@ -1,0 +1,244 @@
+"""Run every benchmark case in one process and write JSON and a markdown table.
+
+    python -m benchmarks            # full: several repetitions, the whole paper run each
+    python -m benchmarks --quick    # a short smoke run (CI), numbers meaningless
+
+Each case is measured in this process, side by side with its comparison, on this machine.
+Medians and p99 are over all cycles of all repetitions; ratios are of medians.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import proxsuite
+
+import taskqp
+from taskqp.recording import Recorder
+
+from .timing import run_instrumented, stats_us
+
+STACKS = [("traditional_eq14", None), ("paper_eq25", None), ("paper_eq25_ee", None),
+          ("qp", "proxqp"), ("qp", "osqp"), ("qp", "daqp")]
+
+
+def log(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+def case_stacks(sc: taskqp.Scenario, reps: int) -> list[dict]:
+    """Every stack, repetitions interleaved (stack A, B, ..., then A, B, ... again), so that
+    the machine's drift spreads over all stacks alike."""
+    keys = ("kinematics", "distances", "assembly", "solve")
+    parts = {(n, s): {k: [] for k in keys} for n, s in STACKS}
+    for n, s in STACKS:  # warm-up, discarded
+        run_instrumented(sc, taskqp.load_stack(n, sc, solver=s))
+    for _ in range(reps):
+        for n, s in STACKS:
+            b = run_instrumented(sc, taskqp.load_stack(n, sc, solver=s))
+            for k in keys:
+                parts[(n, s)][k].append(getattr(b, k))
+    rows = []
+    for (name, solver), p in parts.items():
+        cat = {k: np.concatenate(v) for k, v in p.items()}
+        total = sum(cat.values())
+        label = name if solver is None else f"{name} ({solver})"
+        rows.append({"stack": label, "cycle_us": stats_us(total),
+                     **{f"{k}_us": stats_us(v) for k, v in cat.items()}})
+        log(f"  {label}: median {rows[-1]['cycle_us']['median']:.1f} us")
+    return rows
+
+
+def case_floor(sc: taskqp.Scenario, reps: int) -> dict:
+    """Pinocchio FK + the Jacobians of the same points (one getJointJacobian per capsule joint
+    and the end-effector frame) + one persistent, warm-started proxsuite dense solve of the
+    default stack's level-1 problem, replayed on that stack's own states."""
+    robot = sc.robot
+    from taskqp.controllers import backends
+
+    captured: list[tuple] = []
+    orig = backends.ProxqpBackend.solve
+
+    def capture(self, H, g, A, b, C, u, lb, ub):  # type: ignore[no-untyped-def]
+        if A.shape[0] == 0:
+            captured.append((H.copy(), g.copy(), C.copy(), u.copy(), lb.copy(), ub.copy()))
+        return orig(self, H, g, A, b, C, u, lb, ub)
+
+    backends.ProxqpBackend.solve = capture
+    try:
+        b = run_instrumented(sc, taskqp.load_stack("qp", sc), keep_states=True)
+    finally:
+        backends.ProxqpBackend.solve = orig
+    joints = sorted({c.joint for c in robot.capsules} - {0})
+    fid = robot.model.getFrameId(robot.ee_frame)
+    model, data = robot.model, robot.data
+    LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    n_in = max(len(c[3]) for c in captured)
+    times = []
+    clock = time.perf_counter
+    for _ in range(reps):
+        qp = proxsuite.proxqp.dense.QP(robot.nv, 0, n_in, True)
+        qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        qp.settings.eps_abs = 1e-9
+        H, g, C, u, lb, ub = captured[0]
+        Cp, up = _pad(C, u, n_in)
+        qp.init(H=H, g=g, A=None, b=None, C=Cp, l=np.full(n_in, -1e20), u=up,
+                l_box=np.clip(lb, -1e20, 1e20), u_box=np.clip(ub, -1e20, 1e20))
+        padded = [(H, g, *_pad(C, u, n_in), np.clip(lb, -1e20, 1e20), np.clip(ub, -1e20, 1e20))
+                  for H, g, C, u, lb, ub in captured]
+        lo = np.full(n_in, -1e20)
+        t = np.zeros(len(padded))
+        for k, ((q, _), (H, g, Cp, up, lbk, ubk)) in enumerate(zip(b.states, padded)):
+            t0 = clock()
+            pin.computeJointJacobians(model, data, q)
+            for j in joints:
+                pin.getJointJacobian(model, data, j, LWA)
+            pin.updateFramePlacement(model, data, fid)
+            pin.getFrameJacobian(model, data, fid, LWA)
+            qp.update(H=H, g=g, C=Cp, l=lo, u=up, l_box=lbk, u_box=ubk)
+            qp.solve()
+            t[k] = clock() - t0
+        times.append(t)
+    return {"cycle_us": stats_us(np.concatenate(times)), "inequality_rows": n_in,
+            "jacobians": len(joints) + 1}
+
+
+def _pad(C: np.ndarray, u: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Inequalities padded to n rows with 0 x <= 1 (always satisfied)."""
+    k = len(u)
+    Cp = np.zeros((n, C.shape[1] if C.size else 7))
+    up = np.ones(n)
+    if k:
+        Cp[:k], up[:k] = C, u
+    return Cp, up
+
+
+def scattered(sc: taskqp.Scenario, n: int, seed: int = 0) -> list:
+    """Obstacle 3 (on the path) plus n - 1 spheres scattered in a 3 m x 3 m x 1.5 m workspace,
+    kept at least 0.3 m from the arm's start and from the circle."""
+    rng = np.random.default_rng(seed)
+    a, b = sc.robot.segments(sc.q0)
+    path = sc.reference.sample(np.linspace(0, sc.duration, 200))
+    keep = [sc.obstacles[2]]
+    while len(keep) < n:
+        c = rng.uniform([-1.5, -1.5, 0.0], [1.5, 1.5, 1.5])
+        lam = np.clip(np.einsum("lk,lk->l", c - a, b - a) / np.einsum("lk,lk->l", b - a, b - a),
+                      0, 1)
+        d_arm = np.linalg.norm(a + lam[:, None] * (b - a) - c, axis=1).min()
+        if d_arm > 0.3 and np.linalg.norm(path - c, axis=1).min() > 0.3:
+            keep.append(taskqp.Sphere(f"s{len(keep)}", c, 0.03))
+    return keep
+
+
+def case_scaling(sc: taskqp.Scenario, reps: int, counts: list[int]) -> list[dict]:
+    """The default stack among 1 ... 1000 obstacles, beside the paper's 3, interleaved."""
+    import dataclasses
+
+    scenes = {3: sc} | {n: dataclasses.replace(sc, obstacles=scattered(sc, n),
+                                               name=f"{n} obstacles") for n in counts}
+    times: dict[int, list[np.ndarray]] = {n: [] for n in scenes}
+    for _ in range(reps):
+        for n, s in scenes.items():
+            times[n].append(run_instrumented(s, taskqp.load_stack("qp", s)).total)
+    rows = []
+    base = float(np.median(np.concatenate(times[3])))
+    for n in counts:
+        t = np.concatenate(times[n])
+        rows.append({"obstacles": n, "cycle_us": stats_us(t),
+                     "ratio_to_paper_scene": float(np.median(t)) / base})
+        log(f"  {n} obstacles: median {rows[-1]['cycle_us']['median']:.1f} us")
+    rows.append({"obstacles": 3, "cycle_us": stats_us(np.concatenate(times[3])),
+                 "ratio_to_paper_scene": 1.0, "paper_scene": True})
+    return rows
+
+
+def case_recording(sc: taskqp.Scenario, reps: int, tmp: Path) -> dict:
+    """Whole simulate() loop without and with the Rerun file recording, alternated."""
+    st = taskqp.load_stack("qp", sc)
+    off, on = [], []
+    for r in range(reps):
+        t0 = time.perf_counter()
+        taskqp.simulate(sc, st, compute_metrics=False)
+        off.append(time.perf_counter() - t0)
+        rec = Recorder(tmp / f"bench_{r}.rrd", sc.name, st.name)
+        t0 = time.perf_counter()
+        taskqp.simulate(sc, st, on_chunk=rec.chunk, compute_metrics=False)
+        rec.close()
+        on.append(time.perf_counter() - t0)
+    m_off, m_on = float(np.median(off)), float(np.median(on))
+    return {"without_s": m_off, "with_s": m_on, "overhead": m_on / m_off - 1.0,
+            "per_cycle_us": (m_on - m_off) / sc.steps * 1e6}
+
+
+def markdown(res: dict) -> str:
+    out = [f"Machine: {res['machine']}; taskqp {res['taskqp']}; "
+           f"{res['repetitions']} repetition(s) of {res['steps']} cycles per case.", ""]
+    fl = res["floor"]["cycle_us"]["median"]
+    out += ["| stack | cycle median [us] | p99 [us] | p99/median | kinematics | distances "
+            "| assembly | solve | x floor |",
+            "|---|---|---|---|---|---|---|---|---|"]
+    for r in res["stacks"]:
+        c = r["cycle_us"]
+        out.append(f"| {r['stack']} | {c['median']:.1f} | {c['p99']:.1f} | "
+                   f"{c['p99'] / c['median']:.2f} | {r['kinematics_us']['median']:.1f} | "
+                   f"{r['distances_us']['median']:.1f} | {r['assembly_us']['median']:.1f} | "
+                   f"{r['solve_us']['median']:.1f} | {c['median'] / fl:.1f} |")
+    f = res["floor"]
+    out += ["", f"Floor (Pinocchio FK + {f['jacobians']} Jacobians + one warm-started proxsuite "
+            f"dense solve, {f['inequality_rows']} inequality rows): median "
+            f"{f['cycle_us']['median']:.1f} us, p99 {f['cycle_us']['p99']:.1f} us.", ""]
+    out += ["| obstacles | cycle median [us] | p99 [us] | x paper scene (3, same run) |",
+            "|---|---|---|---|"]
+    for r in sorted(res["scaling"], key=lambda r: r["obstacles"]):
+        out.append(f"| {r['obstacles']} | {r['cycle_us']['median']:.1f} | "
+                   f"{r['cycle_us']['p99']:.1f} | {r['ratio_to_paper_scene']:.2f} |")
+    rc = res["recording"]
+    out += ["", f"Recording: {rc['without_s']:.3f} s without, {rc['with_s']:.3f} s with "
+            f"(+{100 * rc['overhead']:.1f} %, {rc['per_cycle_us']:.1f} us a cycle)."]
+    return "\n".join(out) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.splitlines()[0])
+    p.add_argument("--quick", action="store_true", help="short smoke run (numbers meaningless)")
+    p.add_argument("--reps", type=int, default=None, help="repetitions per case (default 5)")
+    p.add_argument("--out", default="benchmarks/results", help="folder for bench.json/bench.md")
+    args = p.parse_args(argv)
+    reps = args.reps or (1 if args.quick else 5)
+    sc = taskqp.load_scenario("paper_iiwa14", duration=0.3 if args.quick else None)
+    counts = [1, 10, 100] if args.quick else [1, 10, 100, 1000]
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    res = {
+        "machine": f"{platform.machine()}, {platform.python_implementation()} "
+                   f"{platform.python_version()}, numpy {np.__version__}, pin {pin.__version__}, "
+                   f"proxsuite {proxsuite.__version__}",
+        "taskqp": taskqp.__version__, "quick": args.quick, "repetitions": reps,
+        "steps": sc.steps,
+    }
+    log("case 1: stacks on the paper scenario")
+    res["stacks"] = case_stacks(sc, reps)
+    log("case 2: the Pinocchio + proxsuite floor")
+    res["floor"] = case_floor(sc, reps)
+    log("case 4: scaling with the number of obstacles")
+    res["scaling"] = case_scaling(sc, reps, counts)
+    log("case 5: recording overhead")
+    res["recording"] = case_recording(sc, reps, out)
+    for f in out.glob("bench_*.rrd"):
+        f.unlink()
+    (out / "bench.json").write_text(json.dumps(res, indent=2) + "\n")
+    md = markdown(res)
+    (out / "bench.md").write_text(md)
+    print(md)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

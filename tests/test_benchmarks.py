@@ -1,0 +1,30 @@
+"""The benchmark entry point runs (quick mode) and writes its files: it cannot rot.
+No timing is asserted here; speed is measured by `python -m benchmarks`, not by tests."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_quick_benchmark_writes_every_case(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "benchmarks", "--quick", "--out", str(tmp_path)],
+                       cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    res = json.loads((tmp_path / "bench.json").read_text())
+    assert res["quick"] is True
+    assert {row["stack"] for row in res["stacks"]} >= {"traditional_eq14", "qp (proxqp)",
+                                                        "qp (osqp)"}
+    for row in res["stacks"]:
+        parts = sum(row[f"{k}_us"]["median"] for k in ("kinematics", "distances", "assembly",
+                                                       "solve"))
+        assert row["cycle_us"]["median"] > 0 and parts > 0
+    assert res["floor"]["cycle_us"]["median"] > 0
+    assert [row["obstacles"] for row in res["scaling"]] == [1, 10, 100, 3]
+    assert res["recording"]["with_s"] > 0 and res["recording"]["without_s"] > 0
+    assert "| qp (proxqp) |" in (tmp_path / "bench.md").read_text()
+    assert not list(tmp_path.glob("*.rrd"))  # the recordings it made are cleaned up
