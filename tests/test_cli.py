@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -77,3 +78,39 @@ def test_compare_writes_table_and_figure(tmp_path):
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
     assert "traditional_eq14" in r.stdout and "qp" in r.stdout
     assert len(json.loads((tmp_path / "compare.json").read_text())) == 2
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_signal_mid_run_keeps_recording_and_metrics(tmp_path, sig):
+    import signal
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "taskqp.cli", "run", "--duration", "120",
+                             "--out", str(tmp_path)], cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    time.sleep(6.0)  # imports, model loading, then a few thousand cycles
+    proc.send_signal(getattr(signal, sig))
+    out, err = proc.communicate(timeout=300)
+    assert proc.returncode == 128 + getattr(signal, sig), err[-1000:]
+    assert "Traceback" not in err and "interrupted" in err
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    assert m["interrupted"] is True
+    assert 0 < m["steps"] < m["planned_steps"] == 120_000
+    verify = subprocess.run([sys.executable, "-m", "rerun", "rrd", "verify",
+                             str(tmp_path / "recording.rrd")], capture_output=True, text=True)
+    assert verify.returncode == 0, verify.stderr[-500:]
+
+
+def test_keyboard_interrupt_in_the_api_keeps_the_prefix(paper):
+    import taskqp
+
+    calls = {"n": 0}
+
+    def stop_after_100():
+        calls["n"] += 1
+        return calls["n"] > 100
+
+    res = taskqp.simulate(paper, taskqp.load_stack("qp", paper), should_stop=stop_after_100)
+    assert res.interrupted and len(res.qdot) == 100 and len(res.q) == 101
+    assert res.metrics["steps"] == 100 and res.metrics["interrupted"]
+    assert not np.isnan(res.q).any()

@@ -58,4 +58,4 @@ def test_limit_metrics(paper):
     assert np.isclose(m["joint_limits"]["max_position_excess"], 0.05)
     vr = np.abs(np.diff(qs, axis=0) / 0.001) / paper.robot.v_max
     assert np.isclose(m["joint_limits"]["max_velocity_ratio"], vr.max())
-    assert m["steps"] == paper.steps and m["stack"] == "synthetic"
+    assert m["steps"] == 2 and m["planned_steps"] == paper.steps and m["stack"] == "synthetic"

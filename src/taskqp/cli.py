@@ -8,8 +8,10 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
+import signal
 import sys
 from pathlib import Path
 from typing import Any, Sequence
@@ -109,7 +111,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     if not args.no_recording or args.view:
         rec = Recorder(None if args.no_recording else tmp_rrd, sc.name, st.name, live=args.view)
     print(f"taskqp: running {sc.name} with {st.name} ({sc.steps} cycles)", file=sys.stderr)
-    res = simulate(sc, st, on_chunk=rec.chunk if rec else None, progress=sys.stderr.isatty())
+    stop = _StopFlag()
+    with stop.installed():
+        res = simulate(sc, st, on_chunk=rec.chunk if rec else None,
+                       progress=sys.stderr.isatty(), should_stop=stop)
     if rec is not None:
         rec.close()
         if not args.no_recording:
@@ -120,7 +125,37 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(f"  wrote            {', '.join(wrote)}")
     if not args.no_recording:
         print(f"  view with        rerun {rrd}")
+    if res.interrupted:
+        print(f"taskqp: interrupted by {stop.name} after {len(res.qdot)} of {sc.steps} cycles; "
+              "the outputs above hold what was run", file=sys.stderr)
+        return 128 + stop.signum
     return 0
+
+
+class _StopFlag:
+    """SIGINT and SIGTERM end the run at the next cycle boundary, so that the recording and
+    metrics.json are still written whole (a second signal stops at once)."""
+
+    def __init__(self) -> None:
+        self.signum = 0
+        self.name = ""
+
+    def __call__(self) -> bool:
+        return self.signum != 0
+
+    def _handle(self, signum: int, _frame: object) -> None:
+        if self.signum:
+            raise KeyboardInterrupt
+        self.signum, self.name = signum, signal.Signals(signum).name
+
+    @contextlib.contextmanager
+    def installed(self):  # type: ignore[no-untyped-def]
+        old = {s: signal.signal(s, self._handle) for s in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            yield self
+        finally:
+            for s, h in old.items():
+                signal.signal(s, h)
 
 
 def cmd_compare(args: argparse.Namespace) -> int:

@@ -107,7 +107,9 @@ def compute_metrics(res: Result) -> dict[str, Any]:
         "robot": robot.name,
         "dt": dt,
         "duration": sc.duration,
-        "steps": sc.steps,
+        "steps": len(res.qdot),
+        "planned_steps": sc.steps,
+        "interrupted": bool(res.interrupted),
         "initial_ee_position": [float(v) for v in res.x_ee[0]],
         "tracking_error": {
             "max": float(err.max()),

@@ -36,6 +36,8 @@ class Result:
         ok: (T,) False where the first level failed (no valid command this cycle).
         degraded: (T,) True where a lower level failed and the levels above stood.
         metrics: the metrics.json dictionary.
+        interrupted: the run was stopped early (Ctrl-C, SIGTERM, ``should_stop``); the arrays
+            then hold the cycles that were run.
     """
 
     scenario: Scenario
@@ -52,6 +54,7 @@ class Result:
     ok: NDArray[np.bool_]
     degraded: NDArray[np.bool_]
     metrics: dict[str, Any] = field(default_factory=dict)
+    interrupted: bool = False
 
     @property
     def error(self) -> NDArray[np.float64]:
@@ -76,6 +79,7 @@ def simulate(
     chunk: int = 250,
     progress: bool = False,
     compute_metrics: bool = True,
+    should_stop: Callable[[], bool] | None = None,
 ) -> Result:
     """Run ``stack`` in ``scenario`` and return the time series and metrics.
 
@@ -84,6 +88,8 @@ def simulate(
             the rows [start, stop) filled so far (used to stream to a live viewer).
         progress: draw a progress bar on stderr.
         compute_metrics: also fill ``Result.metrics`` (see :mod:`taskqp.metrics`).
+        should_stop: polled once a cycle; when it returns True the run ends there, as it does
+            on KeyboardInterrupt, and the result holds what was run (``interrupted=True``).
     """
     robot = scenario.robot
     T, dt = scenario.steps, scenario.dt
@@ -94,7 +100,7 @@ def simulate(
         scenario=scenario,
         stack=stack,
         t=np.arange(T + 1) * dt,
-        q=np.empty((T + 1, robot.nq)),
+        q=np.full((T + 1, robot.nq), np.nan),
         qdot=np.zeros((T, robot.nv)),
         x_ee=np.empty((T + 1, 3)),
         x_d=np.empty((T + 1, 3)),
@@ -108,34 +114,23 @@ def simulate(
     q = scenario.q0.copy()
     model = robot.model
     clock = time.perf_counter
-    last_flush = 0
     tick = max(T // 50, 1)
-    for k in range(T):
-        t0 = clock()
-        frame.update(q, k * dt)
-        t1 = clock()
-        qdot = controller.solve(frame)
-        t2 = clock()
-        res.cycle_time[k] = t2 - t0
-        res.solve_time[k] = t2 - t1
-        res.q[k] = q
-        res.qdot[k] = qdot
-        res.x_ee[k] = frame.x_ee
-        res.x_d[k] = frame.x_d
-        res.S_min[k] = frame.pairs.S.min(axis=0) if O else ()
-        res.force[k] = frame.force
-        res.ok[k] = controller.last_ok
-        res.degraded[k] = controller.last_degraded
-        frame.qdot_prev = qdot
-        q = pin.integrate(model, q, qdot * dt)
-        if on_chunk is not None and k + 1 - last_flush >= chunk:
-            on_chunk(res, last_flush, k + 1)
-            last_flush = k + 1
-        if progress and (k % tick == 0):
-            _progress(k, T)
+    done = T
+    try:
+        done = _loop(res, frame, controller, q, model, clock, on_chunk, chunk, progress, tick,
+                     should_stop)
+    except KeyboardInterrupt:  # q[k + 1] is written when cycle k completes
+        unfinished = np.flatnonzero(np.isnan(res.q[:, 0]))
+        done = int(unfinished[0]) - 1 if len(unfinished) else T
+    if done < T:
+        res = _truncate(res, done)
+        res.interrupted = True
+        T = done
+    q = res.q[T]
     frame.update(q, T * dt)
-    res.q[T], res.x_ee[T], res.x_d[T] = q, frame.x_ee, frame.x_d
+    res.x_ee[T], res.x_d[T] = frame.x_ee, frame.x_d
     res.S_min[T] = frame.pairs.S.min(axis=0) if O else ()
+    last_flush = res.flushed
     if on_chunk is not None and last_flush < T:
         on_chunk(res, last_flush, T)
     if progress:
@@ -145,3 +140,53 @@ def simulate(
 
         res.metrics = _metrics(res)
     return res
+
+
+def _loop(res, frame, controller, q, model, clock, on_chunk, chunk, progress, tick,
+          should_stop) -> int:  # type: ignore[no-untyped-def]
+    """The control cycles; returns how many ran. res.q[k + 1] is written as soon as cycle k
+    ends, so an interrupted run keeps a consistent prefix."""
+    T = len(res.qdot)
+    dt = frame.dt
+    O = frame.n_obstacles
+    res.flushed = 0
+    res.q[0] = q
+    for k in range(T):
+        if should_stop is not None and should_stop():
+            return k
+        t0 = clock()
+        frame.update(q, k * dt)
+        t1 = clock()
+        qdot = controller.solve(frame)
+        t2 = clock()
+        res.cycle_time[k] = t2 - t0
+        res.solve_time[k] = t2 - t1
+        res.qdot[k] = qdot
+        res.x_ee[k] = frame.x_ee
+        res.x_d[k] = frame.x_d
+        res.S_min[k] = frame.pairs.S.min(axis=0) if O else ()
+        res.force[k] = frame.force
+        res.ok[k] = controller.last_ok
+        res.degraded[k] = controller.last_degraded
+        frame.qdot_prev = qdot
+        q = pin.integrate(model, q, qdot * dt)
+        res.q[k + 1] = q
+        if on_chunk is not None and k + 1 - res.flushed >= chunk:
+            on_chunk(res, res.flushed, k + 1)
+            res.flushed = k + 1
+        if progress and (k % tick == 0):
+            _progress(k, T)
+    return T
+
+
+def _truncate(res: Result, n: int) -> Result:
+    """The first n cycles (n + 1 samples) of a result."""
+    import dataclasses
+
+    cut = dataclasses.replace(
+        res, t=res.t[: n + 1], q=res.q[: n + 1], qdot=res.qdot[:n], x_ee=res.x_ee[: n + 1],
+        x_d=res.x_d[: n + 1], S_min=res.S_min[: n + 1], force=res.force[:n],
+        cycle_time=res.cycle_time[:n], solve_time=res.solve_time[:n], ok=res.ok[:n],
+        degraded=res.degraded[:n])
+    cut.flushed = min(res.flushed, n)
+    return cut
