@@ -114,3 +114,42 @@ def test_keyboard_interrupt_in_the_api_keeps_the_prefix(paper):
     assert res.interrupted and len(res.qdot) == 100 and len(res.q) == 101
     assert res.metrics["steps"] == 100 and res.metrics["interrupted"]
     assert not np.isnan(res.q).any()
+
+
+BAD_SCENARIOS = {
+    "q0_length": ("q0=[0.0] * 6", ["q0", "7 joint positions"]),
+    "q0_nan": ("q0=[float('nan')] * 7", ["q0", "finite"]),
+    "q0_limits": ("q0=[0, 0, 0, 3.0, 0, 0, 0]", ["q0[3]", "within", "iiwa_joint_4"]),
+    "dt_zero": ("dt=0.0", ["dt", "positive"]),
+    "duration_inf": ("duration=float('inf')", ["duration", "positive"]),
+    "hits_arm": ("obstacles=[taskqp.Sphere('block', (0.0, 0.0, 0.2), 0.05)]",
+                 ["obstacle 'block'", "clear of the arm", "overlaps"]),
+    "unreachable": ("reference=taskqp.Circle(center=(2.0, 0, 0.5), radius=0.1, period=3.0)",
+                    ["reference", "reach"]),
+    "bad_radius": ("obstacles=[taskqp.Sphere('s', (1, 1, 1), -0.1)]", ["radius", "-0.1"]),
+    "bad_exponent": ("obstacles=[taskqp.Hyperquadric('h', (1, 1, 1), (0.1, 0.1, 0.1), "
+                     "exponents=(0.5, 1, 1))]", ["exponents", ">= 1"]),
+    "bad_robot": (None, ["robot", "'kuka_fantasy'", "panda"]),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_SCENARIOS))
+def test_bad_scenario_is_one_line_and_status_2(tmp_path, case):
+    change, words = BAD_SCENARIOS[case]
+    f = tmp_path / f"{case}.py"
+    if change is None:
+        f.write_text("import taskqp\n\ndef scenario():\n"
+                     "    return taskqp.Scenario(name='x', robot=taskqp.load_robot('kuka_fantasy'),"
+                     " q0=[0] * 7, reference=None)\n")
+    else:
+        f.write_text("import dataclasses\nimport taskqp\n\ndef scenario():\n"
+                     "    sc = taskqp.load_scenario('paper_iiwa14')\n"
+                     f"    return dataclasses.replace(sc, {change})\n")
+    r = taskqp(f"run", str(f), "--out", str(tmp_path / "o"))
+    assert r.returncode == 2, r.stderr[-800:]
+    assert "Traceback" not in r.stderr
+    last = r.stderr.strip().splitlines()[-1]
+    assert last.startswith("taskqp: error:")
+    for w in words:
+        assert w in last, (w, last)
+    assert not (tmp_path / "o" / "metrics.json").exists()

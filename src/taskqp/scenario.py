@@ -14,6 +14,9 @@ from .reference import Reference
 from .robot import RobotModel
 
 
+Q0_LIMIT_TOLERANCE = 1e-4  # [rad] the paper's q0 lies 4.9e-6 rad beyond joint 6's limit
+
+
 @dataclass
 class Scenario:
     """Everything about the world, nothing about the controller.
@@ -57,6 +60,48 @@ class Scenario:
         names = [o.name for o in self.obstacles]
         if len(set(names)) != len(names):
             raise ConfigError("obstacles", names, "distinct obstacle names")
+        self._check_limits()
+        self._check_start_clear()
+        self._check_reachable()
+
+    def _check_limits(self) -> None:
+        r = self.robot
+        bad = np.flatnonzero((self.q0 < r.q_lower - Q0_LIMIT_TOLERANCE)
+                             | (self.q0 > r.q_upper + Q0_LIMIT_TOLERANCE))
+        if len(bad):
+            i = int(bad[0])
+            raise ConfigError(f"q0[{i}]", float(self.q0[i]),
+                              f"within [{r.q_lower[i]:.4f}, {r.q_upper[i]:.4f}] (limits of "
+                              f"{r.joint_names[i]}, tolerance {Q0_LIMIT_TOLERANCE:g})")
+
+    def _check_start_clear(self) -> None:
+        if not self.obstacles:
+            return
+        from .geometry import clearance
+
+        a, b = self.robot.segments(self.q0)
+        c = clearance(a[None], b[None], self.robot.radii, self.obstacles)[0]  # (L, O)
+        li, oi = np.unravel_index(int(np.argmin(c)), c.shape)
+        if c[li, oi] < 0:
+            o = self.obstacles[oi]
+            raise ConfigError(f"obstacle {o.name!r}", tuple(float(v) for v in o.center),
+                              f"clear of the arm at q0 (it overlaps "
+                              f"{self.robot.capsules[li].name} by {-1e3 * c[li, oi]:.1f} mm)")
+
+    def _check_reachable(self) -> None:
+        from .metrics import reach_bound
+
+        self.robot.ee_position(self.q0)  # places the joints at q0
+        base = self.robot.data.oMi[1].translation
+        reach = reach_bound(self.robot)
+        ts = np.linspace(0.0, self.duration, 200)
+        pts = self.reference.sample(ts)
+        d = np.linalg.norm(pts - base, axis=1)
+        k = int(np.argmax(d))
+        if d[k] > reach:
+            raise ConfigError("reference", f"x_d({ts[k]:.2f} s) = {np.round(pts[k], 3).tolist()}",
+                              f"points within the arm's reach ({reach:.3f} m from its first "
+                              f"joint, {d[k]:.3f} m here)")
 
     @property
     def steps(self) -> int:
