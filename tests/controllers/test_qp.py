@@ -66,3 +66,40 @@ def test_unknown_solver_names_available_ones():
 
     with pytest.raises(SolverNotFound, match="available: .*osqp"):
         make_backend("gurobi_but_not_installed")
+
+
+def test_infeasible_level_is_softened_not_raised(paper):
+    """A pseudo-distance bound no motion can reach at once: the controller softens the rows
+    (rung 1), returns a finite command inside the box, and says so."""
+    track = Tracking(gain=ConstantGain(5.0))
+    cons = [PseudoDistance(activation=1e6, bound=50.0, gain=1000.0),
+            JointVelocityLimits(scale=0.05)]
+    qp = QPController([[track], [Posture()]], cons, make_backend("proxqp"))
+    f = _frames(paper, 1)[0]
+    G, h = cons[0].rows(f)
+    qdot = qp.solve(f)
+    assert np.all(np.isfinite(qdot))
+    assert np.all(np.abs(qdot) <= 0.05 * f.robot.v_max + 1e-9)
+    assert not qp.last_ok and qp.last_rung == 1
+    # the softened command is closer to feasible than standing still
+    def violation(x):
+        return np.sum(np.maximum(G @ x - h, 0.0) ** 2)
+
+    assert violation(qdot) < violation(np.zeros(7))
+
+
+def test_solver_exception_and_nan_never_escape(paper):
+    class Broken:
+        name = "broken"
+
+        def solve(self, *a):
+            raise RuntimeError("solver crashed")
+
+    f = _frames(paper, 1)[0]
+    qp = QPController([[Tracking()]], [JointVelocityLimits()], Broken())
+    qdot = qp.solve(f)
+    assert np.all(qdot == 0) and qp.last_rung == 2 and not qp.last_ok
+    qp2 = QPController([[Tracking()]], [JointVelocityLimits()], make_backend("proxqp"))
+    f.x_d = np.array([np.nan, 0.0, 0.0])
+    qdot = qp2.solve(f)
+    assert np.all(np.isfinite(qdot)) and not qp2.last_ok

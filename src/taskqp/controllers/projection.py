@@ -76,4 +76,6 @@ class ProjectionController:
             P = P - Pinv @ AP
             first = False
         self.last_ok = bool(np.all(np.isfinite(qdot)))
+        if not self.last_ok:  # NaN or inf from any task: stand still rather than integrate it
+            return np.zeros(nv)
         return qdot

@@ -37,6 +37,7 @@ class QPController:
         backend: the QP solver.
         regularization: eps added to every level's Hessian.
         rank_tol: singular values of the stacked upper-level rows below this are dropped.
+        slack_weight: penalty on the inequality slack when level 1 must be softened.
     """
 
     mode = "qp"
@@ -48,6 +49,7 @@ class QPController:
         backend: QPBackend,
         regularization: float = 1e-10,
         rank_tol: float = 1e-9,
+        slack_weight: float = 1e4,
     ) -> None:
         self.levels = [list(lv) for lv in levels]
         self.constraints = list(constraints)
@@ -55,8 +57,10 @@ class QPController:
         self.solver = backend.name
         self.eps = regularization
         self.rank_tol = rank_tol
+        self.slack_weight = slack_weight
         self.last_ok = True
         self.last_degraded = False
+        self.last_rung = 0
 
     def constraint_rows(
         self, frame: Frame
@@ -76,13 +80,27 @@ class QPController:
         return G, h, lb, ub
 
     def solve(self, frame: Frame) -> NDArray[np.float64]:
-        """q_dot (nv,) [rad/s]."""
+        """q_dot (nv,) [rad/s]; never raises on numerical trouble (see :attr:`last_rung`).
+
+        The ladder when level 1 cannot be solved:
+          rung 0: solved as posed;
+          rung 1: the inequality rows are softened, G q_dot - s <= h with s >= 0 and a
+                  penalty ``slack_weight`` |s|^2, so the nearest-to-feasible command is used;
+          rung 2: brake: q_dot = 0 clipped to the box (the joint-limit barrier).
+        Rungs 1 and 2 count as infeasible cycles; a failed lower level keeps the levels above
+        (a degraded cycle).
+        """
         nv = frame.robot.nv
         G, h, lb, ub = self.constraint_rows(frame)
         eye = self.eps * np.eye(nv)
-        qdot = np.clip(np.zeros(nv), lb, ub)
+        brake = np.clip(np.zeros(nv), lb, ub)
+        if not (np.all(np.isfinite(G)) and np.all(np.isfinite(h))
+                and not np.any(np.isnan(lb)) and not np.any(np.isnan(ub))):
+            self.last_ok, self.last_degraded, self.last_rung = False, False, 2
+            return np.where(np.isfinite(brake), brake, 0.0)
+        qdot = brake
         upper: list[NDArray[np.float64]] = []
-        ok, degraded, first = True, False, True
+        degraded, first, rung = False, True, 0
         for level in self.levels:
             A, b, _, kept = stack_level(level, frame)
             if A.shape[0] == 0:
@@ -93,19 +111,51 @@ class QPController:
                 Aeq, beq = self._equalities(np.vstack(upper), qdot)
             else:
                 Aeq, beq = np.zeros((0, nv)), np.zeros(0)
-            x, level_ok = self.backend.solve(H, g, Aeq, beq, G, h, lb, ub)
-            if not level_ok:
-                if first:
-                    ok = False  # no valid command: the (clipped) zero velocity stands
-                else:
-                    degraded = True  # keep the solution of the levels above
+            x, level_ok = self._solve(H, g, Aeq, beq, G, h, lb, ub)
+            if not level_ok and first:
+                x, level_ok = self._softened(H, g, G, h, lb, ub)
+                rung = 1 if level_ok else 2
+                if not level_ok:
+                    qdot = brake
+                    break
+            elif not level_ok:
+                degraded = True  # keep the solution of the levels above
                 break
             first = False
             qdot = x
             if kept:
                 upper.append(A[:kept])
-        self.last_ok, self.last_degraded = ok, degraded
+            if rung:
+                break  # a softened level 1 leaves nothing exact to build on
+        self.last_ok, self.last_degraded, self.last_rung = rung == 0, degraded, rung
         return qdot
+
+    def _solve(self, H, g, Aeq, beq, G, h, lb, ub):  # type: ignore[no-untyped-def]
+        if not (np.all(np.isfinite(H)) and np.all(np.isfinite(g)) and np.all(np.isfinite(beq))):
+            return np.zeros(H.shape[0]), False
+        try:
+            x, ok = self.backend.solve(H, g, Aeq, beq, G, h, lb, ub)
+        except Exception:  # a solver that raises is a failed level, never a crashed loop
+            return np.zeros(H.shape[0]), False
+        return x, ok and bool(np.all(np.isfinite(x)))
+
+    def _softened(self, H, g, G, h, lb, ub):  # type: ignore[no-untyped-def]
+        """Level 1 with slack s >= 0 on every inequality row (rung 1)."""
+        n, m = H.shape[0], G.shape[0]
+        if m == 0:
+            return np.zeros(n), False
+        # rows scaled to O(1), so that the slack penalty neither swamps nor vanishes
+        scale = 1.0 / np.maximum(np.maximum(np.linalg.norm(G, axis=1), np.abs(h)), 1.0)
+        G, h = G * scale[:, None], h * scale
+        Hs = np.zeros((n + m, n + m))
+        Hs[:n, :n] = H
+        Hs[n:, n:] = self.slack_weight * np.eye(m)
+        gs = np.concatenate([g, np.zeros(m)])
+        Gs = np.hstack([G, -np.eye(m)])
+        lbs = np.concatenate([lb, np.zeros(m)])
+        ubs = np.concatenate([ub, np.full(m, np.inf)])
+        x, ok = self._solve(Hs, gs, np.zeros((0, n + m)), np.zeros(0), Gs, h, lbs, ubs)
+        return x[:n], ok
 
     def _equalities(
         self, A_up: NDArray[np.float64], qdot: NDArray[np.float64]
