@@ -145,7 +145,7 @@ def test_bad_scenario_is_one_line_and_status_2(tmp_path, case):
         f.write_text("import dataclasses\nimport taskqp\n\ndef scenario():\n"
                      "    sc = taskqp.load_scenario('paper_iiwa14')\n"
                      f"    return dataclasses.replace(sc, {change})\n")
-    r = taskqp(f"run", str(f), "--out", str(tmp_path / "o"))
+    r = taskqp("run", str(f), "--out", str(tmp_path / "o"))
     assert r.returncode == 2, r.stderr[-800:]
     assert "Traceback" not in r.stderr
     last = r.stderr.strip().splitlines()[-1]

@@ -55,5 +55,5 @@ def test_pair_gradient_rows_match_fd_of_minimum_pseudo_distance(paper):
         links, obs = np.divmod(np.arange(L * O), O)
         rows = f.pair_gradient_rows(links, obs)
         g = Frame(paper.robot, paper.obstacles, paper.reference, paper.dt)
-        num = _fd(lambda x: g.update(x, 0.0).pairs.S.ravel().copy(), q, h=1e-6)
+        num = _fd(lambda x, g=g: g.update(x, 0.0).pairs.S.ravel().copy(), q, h=1e-6)
         assert np.allclose(rows, num, atol=1e-5 * (1 + np.abs(num).max()))

@@ -13,7 +13,6 @@ from taskqp.tasks import ConstantGain, Tracking
 
 def _result(sc, qs, dt):
     T = len(qs) - 1
-    n = sc.robot.nv
     return Result(
         scenario=sc, stack=Stack(levels=[[Tracking(gain=ConstantGain(0.0))]], mode="projection",
                                  name="synthetic"),

@@ -27,7 +27,8 @@ def _positive(name: str):  # type: ignore[no-untyped-def]
         try:
             v = float(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} = {text!r}: expected a number of seconds")
+            raise argparse.ArgumentTypeError(
+                f"{name} = {text!r}: expected a number of seconds") from None
         if not (v > 0 and v < float("inf")):
             raise argparse.ArgumentTypeError(f"{name} = {text!r}: expected a positive number "
                                              "of seconds")

@@ -7,7 +7,6 @@ import pytest
 
 from taskqp.constraints import JointVelocityLimits, PseudoDistance
 from taskqp.controllers import ProjectionController, QPController, make_backend
-from taskqp.frame import Frame
 from taskqp.tasks import ConstantGain, Damping, LinkAvoidance, Posture, Tracking
 
 from ..conftest import well_conditioned_frames
