@@ -7,13 +7,19 @@ from __future__ import annotations
 
 import taskqp
 from taskqp import Stack
-from taskqp.constraints import JointPositionLimits, JointVelocityLimits, PseudoDistance
+from taskqp.constraints import (JointAccelerationLimits, JointPositionLimits,
+                                JointVelocityLimits, PseudoDistance)
 from taskqp.tasks import AdaptiveGain, Damping, DynamicRepulsion, Posture, Tracking
 
 BASE = dict(k=400.0, k0=50.0, scale=0.05, damping=1e-3, posture="initial", posture_gain=1.0,
-            bound=0.2, barrier_gain=50.0)
+            bound=0.2, barrier_gain=50.0, a_max=50.0)
 VARIANTS = [
     ("default", {}),
+    ("no acceleration limit", dict(a_max=None)),
+    ("acceleration limit 20 rad/s^2", dict(a_max=20.0)),
+    ("no acc. limit, damping 1e-4", dict(a_max=None, damping=1e-4)),
+    ("no acc. limit, repulsion 0.2", dict(a_max=None, scale=0.2)),
+    ("no acc. limit, posture middle", dict(a_max=None, posture="center")),
     ("damping 1e-4", dict(damping=1e-4)),
     ("damping 1e-2", dict(damping=1e-2)),
     ("no repulsion", dict(scale=0.0)),
@@ -36,7 +42,8 @@ def make(p: dict, threshold: float) -> Stack:
                 [Posture(target=p["posture"], gain=p["posture_gain"])]],
         constraints=[PseudoDistance(bound=p["bound"], activation=threshold,
                                     gain=p["barrier_gain"]),
-                     JointPositionLimits(gain=20.0), JointVelocityLimits()],
+                     JointPositionLimits(gain=20.0), JointVelocityLimits()]
+        + ([JointAccelerationLimits(a_max=p["a_max"])] if p["a_max"] else []),
         name="variant",
     )
 

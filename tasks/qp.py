@@ -2,12 +2,13 @@
 
 Level 1 tracks the reference (feed-forward, error feedback, dynamic repulsion on the end
 effector) with a little joint damping; level 2 spends the remaining freedom on staying near the
-start posture. The pseudo-distance (eq. 11) and the joint limits are hard constraints.
+start posture. The pseudo-distance (eq. 11) and the joint position, velocity and acceleration limits are hard constraints.
 Why these numbers: docs/tuning.md.
 """
 
 from taskqp import Stack
-from taskqp.constraints import JointPositionLimits, JointVelocityLimits, PseudoDistance
+from taskqp.constraints import (JointAccelerationLimits, JointPositionLimits,
+                                JointVelocityLimits, PseudoDistance)
 from taskqp.tasks import AdaptiveGain, Damping, DynamicRepulsion, Posture, Tracking
 
 
@@ -27,5 +28,6 @@ def stack(scenario):
             PseudoDistance(bound=0.2, activation=scenario.threshold, gain=50.0),  # S >= 0.2
             JointPositionLimits(gain=20.0),
             JointVelocityLimits(),
+            JointAccelerationLimits(a_max=50.0),  # rad/s^2
         ],
     )

@@ -53,3 +53,9 @@ def test_panda_scene_with_ellipsoid_and_hyperquadric():
     assert all(o["min_clearance"] > 0 for o in m["obstacles"])
     assert m["joint_limits"]["max_position_excess"] == 0.0
     assert m["tracking_error"]["final"] < 5e-3
+
+
+def test_default_qp_respects_its_acceleration_limit(runs):
+    m = runs["qp"]
+    assert m["infeasible_cycles"] == 0
+    assert m["max_joint_acceleration"] <= 50.0 + 1e-6

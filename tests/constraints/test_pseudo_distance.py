@@ -46,3 +46,13 @@ def test_joint_boxes(frame):
     k = min(1.0, 10.0 * frame.dt) / frame.dt
     assert np.allclose(ub, k * (frame.robot.q_upper - frame.q))
     assert np.allclose(lb, k * (frame.robot.q_lower - frame.q))
+
+
+def test_acceleration_box(frame):
+    from taskqp.constraints import JointAccelerationLimits
+
+    frame.qdot_prev = np.linspace(-0.3, 0.3, 7)
+    lb, ub = np.full(7, -np.inf), np.full(7, np.inf)
+    JointAccelerationLimits(a_max=20.0).box(frame, lb, ub)
+    assert np.allclose(lb, frame.qdot_prev - 20.0 * frame.dt)
+    assert np.allclose(ub, frame.qdot_prev + 20.0 * frame.dt)

@@ -1,8 +1,9 @@
 """Constraints of the QP mode (one module each)."""
 
 from .base import Constraint
+from .joint_acceleration_limit import JointAccelerationLimits
 from .joint_position_limit import JointPositionLimits
 from .joint_velocity_limit import JointVelocityLimits
 from .pseudo_distance import PseudoDistance
 
-__all__ = ["Constraint", "JointPositionLimits", "JointVelocityLimits", "PseudoDistance"]
+__all__ = ["Constraint", "JointAccelerationLimits", "JointPositionLimits", "JointVelocityLimits", "PseudoDistance"]
