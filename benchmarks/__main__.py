@@ -88,10 +88,10 @@ def case_floor(sc: taskqp.Scenario, reps: int) -> dict:
         qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
         qp.settings.eps_abs = 1e-9
         H, g, C, u, lb, ub = captured[0]
-        Cp, up = _pad(C, u, n_in)
+        Cp, up = _pad(C, u, n_in, robot.nv)
         qp.init(H=H, g=g, A=None, b=None, C=Cp, l=np.full(n_in, -1e20), u=up,
                 l_box=np.clip(lb, -1e20, 1e20), u_box=np.clip(ub, -1e20, 1e20))
-        padded = [(H, g, *_pad(C, u, n_in), np.clip(lb, -1e20, 1e20), np.clip(ub, -1e20, 1e20))
+        padded = [(H, g, *_pad(C, u, n_in, robot.nv), np.clip(lb, -1e20, 1e20), np.clip(ub, -1e20, 1e20))
                   for H, g, C, u, lb, ub in captured]
         lo = np.full(n_in, -1e20)
         t = np.zeros(len(padded))
@@ -110,10 +110,10 @@ def case_floor(sc: taskqp.Scenario, reps: int) -> dict:
             "jacobians": len(joints) + 1}
 
 
-def _pad(C: np.ndarray, u: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+def _pad(C: np.ndarray, u: np.ndarray, n: int, nv: int) -> tuple[np.ndarray, np.ndarray]:
     """Inequalities padded to n rows with 0 x <= 1 (always satisfied)."""
     k = len(u)
-    Cp = np.zeros((n, C.shape[1] if C.size else 7))
+    Cp = np.zeros((n, nv))
     up = np.ones(n)
     if k:
         Cp[:k], up[:k] = C, u

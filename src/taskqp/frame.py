@@ -29,6 +29,7 @@ class Frame:
         a, b: (L, 3) capsule endpoints [m]; J_a, J_b: (L, 3, nv) their Jacobians.
         pairs: :class:`PairState` of all L x O pairs.
         x_d, xd_dot: (3,) reference position [m] and velocity [m/s].
+        q0: (nq,) the configuration of the first update (the run's start).
         qdot_prev: (nv,) the previous cycle's command [rad/s].
         ee_command: (3,) nominal end-effector velocity x_d_dot + K_e e of this cycle [m/s]
             (written by the tracking task; x_d_dot before it runs).
@@ -62,6 +63,7 @@ class Frame:
         self._R[:] = np.eye(3)
         self._t = np.zeros((nj, 3))
         self.q = np.zeros(robot.nq)
+        self.q0: NDArray[np.float64] | None = None  # the first configuration seen
         self.t = 0.0
         self.qdot_prev = np.zeros(robot.nv)
         self.force = np.zeros(3)
@@ -78,6 +80,8 @@ class Frame:
         """Positions and Jacobians of every point, and the reference (first half of update)."""
         robot, data = self.robot, self.robot.data
         self.q, self.t = q, t
+        if self.q0 is None:
+            self.q0 = np.array(q, dtype=float)
         pin.computeJointJacobians(robot.model, data, q)  # FK + world Jacobian, once
         oMi = data.oMi
         for k, j in enumerate(self._ujoints):

@@ -38,6 +38,7 @@ class Result:
         metrics: the metrics.json dictionary.
         interrupted: the run was stopped early (Ctrl-C, SIGTERM, ``should_stop``); the arrays
             then hold the cycles that were run.
+        sent: cycles already passed to ``on_chunk`` (the live stream's progress).
     """
 
     scenario: Scenario
@@ -55,6 +56,7 @@ class Result:
     degraded: NDArray[np.bool_]
     metrics: dict[str, Any] = field(default_factory=dict)
     interrupted: bool = False
+    sent: int = 0
 
     @property
     def error(self) -> NDArray[np.float64]:
@@ -130,9 +132,8 @@ def simulate(
     frame.update(q, T * dt)
     res.x_ee[T], res.x_d[T] = frame.x_ee, frame.x_d
     res.S_min[T] = frame.pairs.S.min(axis=0) if O else ()
-    last_flush = res.flushed
-    if on_chunk is not None and last_flush < T:
-        on_chunk(res, last_flush, T)
+    if on_chunk is not None and res.sent < T:
+        on_chunk(res, res.sent, T)
     if progress:
         _progress(T, T)
     if compute_metrics:
@@ -149,7 +150,6 @@ def _loop(res, frame, controller, q, model, clock, on_chunk, chunk, progress, ti
     T = len(res.qdot)
     dt = frame.dt
     O = frame.n_obstacles
-    res.flushed = 0
     res.q[0] = q
     for k in range(T):
         if should_stop is not None and should_stop():
@@ -171,9 +171,9 @@ def _loop(res, frame, controller, q, model, clock, on_chunk, chunk, progress, ti
         frame.qdot_prev = qdot
         q = pin.integrate(model, q, qdot * dt)
         res.q[k + 1] = q
-        if on_chunk is not None and k + 1 - res.flushed >= chunk:
-            on_chunk(res, res.flushed, k + 1)
-            res.flushed = k + 1
+        if on_chunk is not None and k + 1 - res.sent >= chunk:
+            on_chunk(res, res.sent, k + 1)
+            res.sent = k + 1
         if progress and (k % tick == 0):
             _progress(k, T)
     return T
@@ -187,6 +187,5 @@ def _truncate(res: Result, n: int) -> Result:
         res, t=res.t[: n + 1], q=res.q[: n + 1], qdot=res.qdot[:n], x_ee=res.x_ee[: n + 1],
         x_d=res.x_d[: n + 1], S_min=res.S_min[: n + 1], force=res.force[:n],
         cycle_time=res.cycle_time[:n], solve_time=res.solve_time[:n], ok=res.ok[:n],
-        degraded=res.degraded[:n])
-    cut.flushed = min(res.flushed, n)
+        degraded=res.degraded[:n], sent=min(res.sent, n))
     return cut

@@ -36,3 +36,19 @@ def test_feedback_cap():
         xd_dot = np.zeros(3)
 
     assert np.isclose(np.linalg.norm(t.command(F)), 0.5)
+
+
+def test_posture_initial_follows_each_run(paper):
+    """A stack reused for a second run starts its posture target from that run's q0."""
+    import dataclasses
+
+    from taskqp.frame import Frame
+    from taskqp.tasks import Posture
+
+    task = Posture(target="initial", gain=1.0)
+    f1 = Frame(paper.robot, paper.obstacles, paper.reference, paper.dt).update(paper.q0, 0.0)
+    assert np.allclose(task.compute(f1).b, 0.0)
+    q_other = paper.q0 + 0.05
+    sc2 = dataclasses.replace(paper, q0=q_other)
+    f2 = Frame(sc2.robot, sc2.obstacles, sc2.reference, sc2.dt).update(q_other, 0.0)
+    assert np.allclose(task.compute(f2).b, 0.0)

@@ -58,6 +58,7 @@ class QPController:
         self.eps = regularization
         self.rank_tol = rank_tol
         self.slack_weight = slack_weight
+        self._eye = np.zeros((0, 0))  # eps * I, made once for the robot's nv
         self.last_ok = True
         self.last_degraded = False
         self.last_rung = 0
@@ -92,7 +93,9 @@ class QPController:
         """
         nv = frame.robot.nv
         G, h, lb, ub = self.constraint_rows(frame)
-        eye = self.eps * np.eye(nv)
+        if self._eye.shape[0] != nv:
+            self._eye = self.eps * np.eye(nv)
+        eye = self._eye
         brake = np.clip(np.zeros(nv), lb, ub)
         if not (np.all(np.isfinite(G)) and np.all(np.isfinite(h))
                 and not np.any(np.isnan(lb)) and not np.any(np.isnan(ub))):

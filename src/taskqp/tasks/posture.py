@@ -19,8 +19,8 @@ class Posture(Task):
     by 1 / range so that every joint counts alike.
 
     Attributes:
-        target: ``"center"`` (middle of the joint range), ``"initial"`` (the scenario's q0,
-            fixed on the first cycle) or an explicit (nq,) posture [rad].
+        target: ``"center"`` (middle of the joint range), ``"initial"`` (the run's start
+            configuration, ``frame.q0``) or an explicit (nq,) posture [rad].
         gain: [1/s].
         weight: weight inside its priority level.
     """
@@ -30,18 +30,19 @@ class Posture(Task):
     weight: float = 1.0
 
     def __post_init__(self) -> None:
-        self._q_ref: NDArray[np.float64] | None = None
+        self._frame: Frame | None = None  # what _q_ref, _scale and _A were computed for
         if isinstance(self.target, str) and self.target not in ("center", "initial"):
             raise ConfigError("Posture.target", self.target, "'center', 'initial' or a posture")
 
     def compute(self, frame: Frame) -> TaskTerm:
         robot = frame.robot
-        if self._q_ref is None or len(self._q_ref) != robot.nq:
+        if self._frame is not frame:  # once per run (a run has one frame)
+            self._frame = frame
             if isinstance(self.target, str) and self.target == "center":
                 lo, hi = robot.q_lower, robot.q_upper
                 self._q_ref = np.where(np.isfinite(lo + hi), 0.5 * (lo + hi), 0.0)
             elif isinstance(self.target, str):
-                self._q_ref = frame.q.copy()
+                self._q_ref = frame.q0 if frame.q0 is not None else frame.q.copy()
             else:
                 self._q_ref = np.asarray(self.target, dtype=float)
             span = robot.q_upper - robot.q_lower
