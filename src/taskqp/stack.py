@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
-from typing import Literal, Union
+from typing import Any, Iterator, Literal, Mapping, Union
 
 from .constraints.base import Constraint
 from .controllers import ProjectionController, QPController, make_backend
@@ -76,3 +77,54 @@ class Stack:
             return ProjectionController(self.levels, self.damping, self.compensation)
         backend = make_backend(self.solver, self.tolerance)
         return QPController(self.levels, self.constraints, backend, self.regularization)
+
+    def components(self) -> Iterator[Any]:
+        """Every task and constraint, and the dataclasses inside them (gains, repulsion
+        fields), each once, in stack order."""
+        seen: set[int] = set()
+        todo: list[Any] = [c for lv in self.levels for c in lv] + list(self.constraints)
+        todo.reverse()
+        while todo:
+            obj = todo.pop()
+            if id(obj) in seen:
+                continue
+            seen.add(id(obj))
+            yield obj
+            inner = [getattr(obj, f.name) for f in dataclasses.fields(obj)]
+            todo.extend(reversed([v for v in inner
+                                  if dataclasses.is_dataclass(v) and not isinstance(v, type)]))
+
+    def parameters(self) -> dict[str, Any]:
+        """``{"Class.field": value}`` of every component's fields (the first component of a
+        class when several share it): the names :meth:`configure` accepts."""
+        out: dict[str, Any] = {}
+        for obj in self.components():
+            for f in dataclasses.fields(obj):
+                v = getattr(obj, f.name)
+                if not (dataclasses.is_dataclass(v) and not isinstance(v, type)):
+                    out.setdefault(f"{type(obj).__name__}.{f.name}", v)
+        return out
+
+    def configure(self, values: Mapping[str, Any]) -> Stack:
+        """Set ``{"Class.field": value}`` on every component of that class (e.g.
+        ``{"DynamicRepulsion.beta": 3.0}``), then validate each changed component once.
+
+        Raises:
+            ConfigError: a name no component has (the message lists the valid ones), or a
+                value the component rejects.
+        """
+        known = self.parameters()
+        changed: dict[int, Any] = {}
+        for name, value in values.items():
+            if name not in known:
+                raise ConfigError("parameter", name, "one of: " + ", ".join(sorted(known)))
+            cls, attr = name.split(".", 1)
+            for obj in self.components():
+                if type(obj).__name__ == cls:
+                    setattr(obj, attr, value)
+                    changed[id(obj)] = obj
+        for obj in changed.values():
+            post = getattr(obj, "__post_init__", None)
+            if post is not None:
+                post()
+        return self
