@@ -48,6 +48,9 @@ def test_run_from_outside_the_repository(tmp_path):
     (["run", "--tasks", "missing.py"], ["tasks", "missing.py"]),
     (["run", "--dt", "-1"], ["--dt", "-1"]),
     (["run", "--dt", "5"], ["dt", "duration"]),
+    (["run", "--set", "beta=3"], ["--set", "CLASS.FIELD=VALUE"]),
+    (["run", "--set", "Foo.bar=1"], ["parameter", "Foo.bar", "DynamicRepulsion.beta"]),
+    (["run", "--set", "DynamicRepulsion.beta=0.5"], ["DynamicRepulsion.beta", "0.5", ">= 1"]),
 ])
 def test_bad_input_is_one_line_and_status_2(args, words, tmp_path):
     r = taskqp(*args, "--out", str(tmp_path))
@@ -153,3 +156,20 @@ def test_bad_scenario_is_one_line_and_status_2(tmp_path, case):
     for w in words:
         assert w in last, (w, last)
     assert not (tmp_path / "o" / "metrics.json").exists()
+
+
+def test_set_changes_the_parameter_of_the_run(tmp_path):
+    """--set reaches the controller: a zero repulsion scale leaves no repulsive force."""
+    args = ["run", "--duration", "1.6", "--no-recording", "--dt", "0.01"]
+    base = taskqp(*args, "--out", str(tmp_path / "a"))
+    off = taskqp(*args, "--out", str(tmp_path / "b"), "--set", "DynamicRepulsion.scale=0.0")
+    assert base.returncode == 0 and off.returncode == 0, base.stderr + off.stderr
+    ma = json.loads((tmp_path / "a" / "metrics.json").read_text())
+    mb = json.loads((tmp_path / "b" / "metrics.json").read_text())
+    assert ma["tracking_error"]["max"] != mb["tracking_error"]["max"]
+
+
+def test_list_shows_a_stacks_parameters():
+    r = taskqp("list", "--tasks", "qp")
+    assert r.returncode == 0, r.stderr
+    assert "DynamicRepulsion.beta" in r.stdout and "PseudoDistance.bound" in r.stdout

@@ -3,6 +3,7 @@
     taskqp run [SCENARIO] [--tasks FILE] [--solver NAME] [--dt S] [--duration S] [--out DIR]
                [--view]
     taskqp compare [SCENARIO] --tasks A B ... [--out DIR]
+    taskqp report [--quick] [--out DIR] [--jobs N]
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
-from .errors import TaskqpError
+from .errors import ConfigError, TaskqpError
 
 DEFAULT_SCENARIO = "paper_iiwa14"
 DEFAULT_TASKS = "qp"
@@ -50,14 +51,41 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out", default="out", help="output folder (default out/)")
     run.add_argument("--view", action="store_true", help="also stream live to a Rerun viewer")
     run.add_argument("--no-recording", action="store_true", help="write metrics.json only")
+    run.add_argument("--set", action="append", default=[], metavar="CLASS.FIELD=VALUE",
+                     help="change a task or constraint parameter, e.g. DynamicRepulsion.beta=3 "
+                     "(repeatable; `taskqp list --tasks NAME` shows them)")
     cmp_ = sub.add_parser("compare", help="run several stacks and compare them")
     cmp_.add_argument("scenario", nargs="?", default=DEFAULT_SCENARIO)
     cmp_.add_argument("--tasks", nargs="+", required=True, help="stack names or files")
     cmp_.add_argument("--dt", type=_positive("--dt"))
     cmp_.add_argument("--duration", type=_positive("--duration"))
     cmp_.add_argument("--out", default="out/compare")
-    sub.add_parser("list", help="list scenarios, task stacks, robots and solvers")
+    cmp_.add_argument("--set", action="append", default=[], metavar="CLASS.FIELD=VALUE",
+                      help="change a parameter in every stack that has it (repeatable)")
+    rep = sub.add_parser("report", help="the paper reproduction page and its figures")
+    rep.add_argument("--quick", action="store_true",
+                     help="short runs (coarser step, fewer variations): checks the pipeline")
+    rep.add_argument("--out", default="docs", help="output folder (default docs/)")
+    rep.add_argument("--jobs", type=int, help="worker processes (default: one per core)")
+    lst = sub.add_parser("list", help="list scenarios, task stacks, robots and solvers")
+    lst.add_argument("--tasks", help="list this stack's parameters (for --set) instead")
     return p
+
+
+def _settings(items: Sequence[str]) -> dict[str, Any]:
+    """``["A.b=3", ...]`` -> ``{"A.b": 3}``; values are Python literals, else strings."""
+    import ast
+
+    out: dict[str, Any] = {}
+    for text in items:
+        name, sep, value = text.partition("=")
+        if not sep or "." not in name:
+            raise ConfigError("--set", text, "CLASS.FIELD=VALUE, e.g. DynamicRepulsion.beta=3")
+        try:
+            out[name.strip()] = ast.literal_eval(value.strip())
+        except (ValueError, SyntaxError):
+            out[name.strip()] = value.strip()
+    return out
 
 
 def _write_json(path: Path, data: Any) -> None:
@@ -104,7 +132,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .recording import Recorder
 
     sc = load_scenario(args.scenario, dt=args.dt, duration=args.duration)
-    st = load_stack(args.tasks, sc, solver=args.solver)
+    st = load_stack(args.tasks, sc, solver=args.solver).configure(_settings(args.set))
     out = Path(args.out)
     rrd = out / "recording.rrd"
     rec = None
@@ -165,8 +193,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
     sc = load_scenario(args.scenario, dt=args.dt, duration=args.duration)
     results = []
+    settings = _settings(args.set)
     for name in args.tasks:
         st = load_stack(name, sc)
+        st.configure({k: v for k, v in settings.items() if k in st.parameters()})
         print(f"taskqp: running {sc.name} with {st.name}", file=sys.stderr)
         results.append(simulate(sc, st))
     out = Path(args.out)
@@ -198,8 +228,32 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_list() -> int:
+def cmd_report(args: argparse.Namespace) -> int:
+    from .report import build
+
+    print(f"taskqp: building the reproduction report in {args.out}/"
+          + (" (quick)" if args.quick else ""), file=sys.stderr)
+    rep = build(args.out, quick=args.quick, jobs=args.jobs)
+    print(f"wrote {rep.page}, {rep.data} and {len(rep.figures)} figures in "
+          f"{rep.figures[0].parent} ({rep.runs} runs)")
+    if rep.failed:
+        print(f"taskqp: {len(rep.failed)} runs failed and are shown as errors on the page: "
+              + ", ".join(rep.failed), file=sys.stderr)
+    return 0
+
+
+def cmd_list(args: argparse.Namespace) -> int:
     from .config import available
+
+    if args.tasks:
+        from . import load_scenario, load_stack
+
+        st = load_stack(args.tasks, load_scenario())
+        print(f"parameters of {st.name} (taskqp run --tasks {args.tasks} --set NAME=VALUE):")
+        for k, v in st.parameters().items():
+            text = "(" + ", ".join(f"{x:g}" for x in v) + ")" if hasattr(v, "tolist") else repr(v)
+            print(f"  {k:<32} {text}")
+        return 0
     from .controllers import available_solvers
     from .robot import BUILTIN, erd_names
 
@@ -221,7 +275,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             return cmd_run(args)
         if args.command == "compare":
             return cmd_compare(args)
-        return cmd_list()
+        if args.command == "report":
+            return cmd_report(args)
+        return cmd_list(args)
     except TaskqpError as exc:
         print(f"taskqp: error: {exc}", file=sys.stderr)
         return 2
