@@ -1,0 +1,103 @@
+"""Run many independent jobs (report runs, sweep scenes) on a local process pool.
+
+``run_all(fn, items)`` maps a pure, picklable function over picklable items and returns the
+results in the order of the items. Nothing here knows what a job is, so a distributed engine
+can replace this module without touching the callers.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import sys
+import time
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from typing import Callable, Sequence, TypeVar
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+
+def default_jobs() -> int:
+    """One worker per core this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+class Progress:
+    """A progress line on stderr: a bar on a terminal, else one line every 10 %."""
+
+    def __init__(self, total: int, what: str, enabled: bool = True) -> None:
+        self.total, self.what, self.enabled = total, what, enabled and total > 0
+        self.done = 0
+        self.t0 = time.perf_counter()
+        self.tty = sys.stderr.isatty()
+        self._last_tenth = -1
+
+    def step(self, label: str = "") -> None:
+        self.done += 1
+        if not self.enabled:
+            return
+        el = time.perf_counter() - self.t0
+        eta = el / self.done * (self.total - self.done)
+        msg = (f"{self.what} {self.done}/{self.total}  {el:5.0f} s elapsed, ~{eta:4.0f} s left"
+               + (f"  ({label})" if label else ""))
+        if self.tty:
+            n = 24 * self.done // self.total
+            sys.stderr.write(f"\r  [{'#' * n}{'.' * (24 - n)}] {msg[:100]:<100}")
+            if self.done == self.total:
+                sys.stderr.write("\n")
+        else:
+            tenth = 10 * self.done // self.total
+            if tenth != self._last_tenth:
+                self._last_tenth = tenth
+                sys.stderr.write(f"  {msg}\n")
+        sys.stderr.flush()
+
+
+def run_all(
+    fn: Callable[[T], R],
+    items: Sequence[T],
+    *,
+    jobs: int | None = None,
+    what: str = "job",
+    label: Callable[[T], str] = lambda item: "",
+    progress: bool = True,
+) -> list[R]:
+    """``[fn(item) for item in items]`` on ``jobs`` worker processes (default: one per core).
+
+    ``fn`` must be a module-level function; workers are started with ``spawn`` (no state is
+    inherited, the same as on a remote engine). ``jobs=1`` runs in this process. Ctrl-C cancels
+    the jobs not yet started and re-raises KeyboardInterrupt.
+    """
+    jobs = default_jobs() if jobs is None else jobs
+    if jobs < 1:
+        from .errors import ConfigError
+
+        raise ConfigError("jobs", jobs, "at least 1 worker process")
+    bar = Progress(len(items), what, progress)
+    if jobs == 1 or len(items) <= 1:
+        out = []
+        for it in items:
+            out.append(fn(it))
+            bar.step(label(it))
+        return out
+    results: list[R | None] = [None] * len(items)
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=min(jobs, len(items)), mp_context=ctx) as ex:
+        pending: dict[Future[R], int] = {ex.submit(fn, it): i for i, it in enumerate(items)}
+        try:
+            while pending:
+                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for f in done:
+                    i = pending.pop(f)
+                    results[i] = f.result()
+                    bar.step(label(items[i]))
+        except BaseException:
+            for f in pending:
+                f.cancel()
+            ex.shutdown(wait=False, cancel_futures=True)
+            raise
+    return results  # type: ignore[return-value]
