@@ -3,6 +3,7 @@
 
     python3 dev.py run [taskqp run options]   # the paper scenario: recording + summary in out/
     python3 dev.py test [pytest options]      # the test suite
+    python3 dev.py report [--quick]           # docs/reproduction.md and its figures
 
 Both create `.venv/` on first use and install the project into it (editable, with the test
 extra); they reinstall when `pyproject.toml` changes.
@@ -38,13 +39,13 @@ def _ensure_env() -> None:
 
 
 def main(argv: list[str]) -> int:
-    if not argv or argv[0] not in {"run", "test", "shell"}:
+    if not argv or argv[0] not in {"run", "report", "test", "shell"}:
         print(__doc__.strip())
         return 2
     _ensure_env()
     cmd, rest = argv[0], argv[1:]
-    if cmd == "run":
-        return subprocess.call([str(BIN / "taskqp"), "run", *rest], cwd=ROOT)
+    if cmd in ("run", "report"):
+        return subprocess.call([str(BIN / "taskqp"), cmd, *rest], cwd=ROOT)
     if cmd == "test":
         return subprocess.call([str(BIN / "python"), "-m", "pytest", *rest], cwd=ROOT)
     return subprocess.call([str(BIN / "python"), *rest], cwd=ROOT)

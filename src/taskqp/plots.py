@@ -39,7 +39,7 @@ def compare_figure(results: Sequence[Result], path: str | Path) -> Path:
     ax_p.set_aspect("equal")
     ax_p.legend(fontsize=8, loc="best")
     ax_s.axhline(sc.threshold, color="gray", ls="--", lw=1, label=f"threshold S = {sc.threshold:g}")
-    ax_s.axhline(0.0, color="tab:red", lw=1, label="contact S = 0")
+    ax_s.axhline(0.0, color="black", lw=1, label="contact S = 0")
     ax_s.set(xlabel="time [s]", ylabel="min pseudo-distance S [-]",
              title="minimum pseudo-distance (all links, all obstacles)")
     ax_s.set_ylim(-1.2, max(3 * sc.threshold, 1.0))
