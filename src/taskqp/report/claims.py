@@ -131,10 +131,8 @@ def claims(book: Book, labels: dict[str, str]) -> list[Claim]:
     rows = []
     coll_any = {}
     for run in (lit, coh, qp):
-        for variant, what in (("", "smooth"), (const, "constant speed")):
-            hit_names = [o["name"] for o in book.runs[run + variant]["metrics"]["obstacles"]
-                         if o["collision_intervals"]]
-            coll_any[run + variant] = bool(hit_names)
+        for variant in ("", const):
+            coll_any[run + variant] = bool(book.raw(run + variant, "metrics.collided"))
         rows.append(f"{labels[run]}: collides "
                     + book.get(run, "metrics.collided", lambda v: "yes" if v else "no")
                     + " (smooth), "
