@@ -15,6 +15,7 @@ def stack(scenario):
     repulsion = DynamicRepulsion(beta=2.0, scale=0.05, threshold=scenario.threshold, max_speed=1.5)
     return Stack(
         mode="projection",
+        guard=None,  # the paper ignores joint limits: reproduce it without the output guard
         compensation="feedforward",  # J0 J^+ xd_dot, as printed
         levels=[
             [Tracking(gain=AdaptiveGain(k=(400, 400, 0), k0=(0, 0, 1)))],  # eq. 28

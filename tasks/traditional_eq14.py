@@ -13,6 +13,7 @@ from taskqp.tasks import ConstantGain, LinkAvoidance, Tracking
 def stack(scenario):
     return Stack(
         mode="projection",
+        guard=None,  # the paper ignores joint limits: reproduce it without the output guard
         levels=[
             [Tracking(gain=ConstantGain(0.0))],  # x_dot = xd_dot
             [LinkAvoidance(threshold=scenario.threshold, v_max=0.1)],  # x0_dot, eq. 23

@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike
 from . import constraints, tasks
 from .errors import ConfigError, FrameNotFound, RobotNotFound, SolverNotFound, TaskqpError
 from .geometry import Hyperquadric
+from .guard import OutputGuard
 from .reference import Circle
 from .robot import RobotModel, load_robot
 from .scenario import Scenario
@@ -43,6 +44,7 @@ __all__ = [
     "Ellipsoid",
     "FrameNotFound",
     "Hyperquadric",
+    "OutputGuard",
     "Result",
     "RobotModel",
     "RobotNotFound",

@@ -142,4 +142,8 @@ def compute_metrics(res: Result) -> dict[str, Any]:
         "solve_time_us": {"median": float(np.median(st)), "p99": float(np.percentile(st, 99))},
         "infeasible_cycles": int(np.sum(~res.ok)),
         "degraded_cycles": int(np.sum(res.degraded)),
+        "guard": None if stack.guard is None else {
+            "corrected_cycles": int(np.sum(res.guard_correction > stack.guard.tolerance)),
+            "max_correction": float(res.guard_correction.max(initial=0.0)),
+        },
     }

@@ -8,7 +8,9 @@ Entities (all under two roots, with a default blueprint stored in the file):
   an arrow at the end effector);
 * ``plots/tracking_error`` (|e|, e_x, e_y, e_z [m]), ``plots/pseudo_distance`` (minimum S per
   obstacle and the threshold), ``plots/joints`` (q [rad]), ``plots/force`` ([m/s]),
-  ``plots/cycle_time_us`` (whole cycle and the solve alone), ``plots/infeasible`` (1 on cycles where the solver failed).
+  ``plots/cycle_time_us`` (whole cycle and the solve alone), ``plots/infeasible`` (1 on
+  cycles where the solver failed), ``plots/guard`` (the output guard's correction [rad/s] on
+  the cycles where it changed the command; 1000 where the command was not finite).
 
 Everything is sent with ``send_columns`` in chunks, so logging costs a few microseconds per
 cycle; the live viewer (``live=True``) receives the same chunks while the run goes on.
@@ -57,6 +59,7 @@ def blueprint() -> rrb.Blueprint:
                     rrb.TimeSeriesView(origin="/plots/force", name="repulsion [m/s]"),
                     rrb.TimeSeriesView(origin="/plots/cycle_time_us", name="cycle time [us]"),
                     rrb.TimeSeriesView(origin="/plots/infeasible", name="infeasible cycles"),
+                    rrb.TimeSeriesView(origin="/plots/guard", name="guard corrections [rad/s]"),
                 ),
             ),
             column_shares=[3, 2],
@@ -131,6 +134,7 @@ class Recorder:
             ("plots/force", rr.SeriesLines(names=["x", "y", "z"])),
             ("plots/cycle_time_us", rr.SeriesLines(names=["cycle (frame + solve)", "solve"])),
             ("plots/infeasible", rr.SeriesPoints(names=["infeasible"])),
+            ("plots/guard", rr.SeriesPoints(names=["guard correction"])),
         ]
         for rec in self._streams:
             for entity, archetype in items:
@@ -171,6 +175,14 @@ class Recorder:
             send("plots/infeasible", indexes=[rr.TimeColumn("step", sequence=bad),
                                               rr.TimeColumn("sim_time", duration=res.t[bad])],
                  columns=rr.Scalars.columns(scalars=np.ones(len(bad))))
+        if res.stack.guard is not None and len(res.guard_correction):
+            corr = res.guard_correction[k]
+            hit = corr > res.stack.guard.tolerance
+            if np.any(hit):
+                kg = k[hit]
+                send("plots/guard", indexes=[rr.TimeColumn("step", sequence=kg),
+                                             rr.TimeColumn("sim_time", duration=res.t[kg])],
+                     columns=rr.Scalars.columns(scalars=np.minimum(corr[hit], 1e3)))
         send("world/ee", indexes=idx, columns=rr.Points3D.columns(positions=res.x_ee[k]))
         send("world/ee_desired", indexes=idx,
              columns=rr.Points3D.columns(positions=res.x_d[k]))

@@ -35,6 +35,8 @@ class Result:
         solve_time: (T,) the controller's share of it (tasks, constraints, solver) [s].
         ok: (T,) False where the first level failed (no valid command this cycle).
         degraded: (T,) True where a lower level failed and the levels above stood.
+        guard_correction: (T,) how far the output guard moved each command [rad/s] (0: not
+            at all; inf: the controller's command was not finite).
         metrics: the metrics.json dictionary.
         interrupted: the run was stopped early (Ctrl-C, SIGTERM, ``should_stop``); the arrays
             then hold the cycles that were run.
@@ -54,6 +56,7 @@ class Result:
     solve_time: NDArray[np.float64]
     ok: NDArray[np.bool_]
     degraded: NDArray[np.bool_]
+    guard_correction: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     metrics: dict[str, Any] = field(default_factory=dict)
     interrupted: bool = False
     sent: int = 0
@@ -112,6 +115,7 @@ def simulate(
         solve_time=np.zeros(T),
         ok=np.ones(T, dtype=bool),
         degraded=np.zeros(T, dtype=bool),
+        guard_correction=np.zeros(T),
     )
     q = scenario.q0.copy()
     model = robot.model
@@ -119,8 +123,8 @@ def simulate(
     tick = max(T // 50, 1)
     done = T
     try:
-        done = _loop(res, frame, controller, q, model, clock, on_chunk, chunk, progress, tick,
-                     should_stop)
+        done = _loop(res, frame, controller, stack.guard, q, model, clock, on_chunk, chunk,
+                     progress, tick, should_stop)
     except KeyboardInterrupt:  # q[k + 1] is written when cycle k completes
         unfinished = np.flatnonzero(np.isnan(res.q[:, 0]))
         done = int(unfinished[0]) - 1 if len(unfinished) else T
@@ -143,7 +147,7 @@ def simulate(
     return res
 
 
-def _loop(res, frame, controller, q, model, clock, on_chunk, chunk, progress, tick,
+def _loop(res, frame, controller, guard, q, model, clock, on_chunk, chunk, progress, tick,
           should_stop) -> int:  # type: ignore[no-untyped-def]
     """The control cycles; returns how many ran. res.q[k + 1] is written as soon as cycle k
     ends, so an interrupted run keeps a consistent prefix."""
@@ -158,6 +162,8 @@ def _loop(res, frame, controller, q, model, clock, on_chunk, chunk, progress, ti
         frame.update(q, k * dt)
         t1 = clock()
         qdot = controller.solve(frame)
+        if guard is not None:
+            qdot, res.guard_correction[k] = guard.apply(frame, qdot)
         t2 = clock()
         res.cycle_time[k] = t2 - t0
         res.solve_time[k] = t2 - t1
@@ -187,5 +193,6 @@ def _truncate(res: Result, n: int) -> Result:
         res, t=res.t[: n + 1], q=res.q[: n + 1], qdot=res.qdot[:n], x_ee=res.x_ee[: n + 1],
         x_d=res.x_d[: n + 1], S_min=res.S_min[: n + 1], force=res.force[:n],
         cycle_time=res.cycle_time[:n], solve_time=res.solve_time[:n], ok=res.ok[:n],
-        degraded=res.degraded[:n], sent=min(res.sent, n))
+        degraded=res.degraded[:n], guard_correction=res.guard_correction[:n],
+        sent=min(res.sent, n))
     return cut

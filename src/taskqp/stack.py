@@ -9,6 +9,7 @@ from typing import Any, Iterator, Literal, Mapping, Union
 from .constraints.base import Constraint
 from .controllers import ProjectionController, QPController, make_backend
 from .errors import ConfigError
+from .guard import OutputGuard
 from .tasks.base import Task
 
 Controller = Union[ProjectionController, QPController]
@@ -31,6 +32,9 @@ class Stack:
         compensation: projection mode: ``"recursive"`` or ``"feedforward"`` (eq. 25 as printed).
         regularization: QP mode: eps on every level's Hessian.
         tolerance: QP mode: absolute solver tolerance.
+        guard: the output guard every command passes (velocity, acceleration and position
+            limits; :mod:`taskqp.guard`); None sends the controller's command unchecked, as
+            the paper's methods do.
     """
 
     levels: list[list[Task]]
@@ -42,6 +46,7 @@ class Stack:
     compensation: Literal["recursive", "feedforward"] = "recursive"
     regularization: float = 1e-10
     tolerance: float = 1e-9
+    guard: OutputGuard | None = field(default_factory=OutputGuard)
 
     def __post_init__(self) -> None:
         if self.mode not in ("qp", "projection"):
@@ -70,6 +75,8 @@ class Stack:
                               "'recursive' or 'feedforward'")
         if not self.damping >= 0:
             raise ConfigError("Stack.damping", self.damping, "a damping >= 0")
+        if self.guard is not None and not isinstance(self.guard, OutputGuard):
+            raise ConfigError("Stack.guard", self.guard, "a taskqp.OutputGuard or None")
 
     def controller(self) -> Controller:
         """A fresh controller (with its own persistent solver state)."""
@@ -83,6 +90,8 @@ class Stack:
         fields), each once, in stack order."""
         seen: set[int] = set()
         todo: list[Any] = [c for lv in self.levels for c in lv] + list(self.constraints)
+        if self.guard is not None:
+            todo.append(self.guard)
         todo.reverse()
         while todo:
             obj = todo.pop()
