@@ -62,4 +62,9 @@ class PseudoDistance(Constraint):
         gamma = min(1.0, self.gain * frame.dt)
         G = -frame.pair_gradient_rows(links, obs)  # -dS/dq
         h = gamma / frame.dt * (S[links, obs] - self.bound)  # eq. 11 as a barrier
+        # a link no joint moves (a robot's base) cannot change its S: its row would only
+        # make the QP infeasible
+        moving = np.einsum("ij,ij->i", G, G) > 1e-24
+        if not np.all(moving):
+            G, h = G[moving], h[moving]
         return G, h

@@ -43,6 +43,7 @@ class QPBackend(Protocol):
         u: NDArray[np.float64],
         lb: NDArray[np.float64],
         ub: NDArray[np.float64],
+        warm: bool = True,
     ) -> tuple[NDArray[np.float64], bool]: ...
 
 
@@ -51,10 +52,14 @@ class ProxqpBackend:
 
     name = "proxqp"
 
-    def __init__(self, eps_abs: float = 1e-9, max_iter: int = 1000) -> None:
-        self.eps_abs, self.max_iter = eps_abs, max_iter
+    def __init__(self, eps_abs: float = 1e-9, max_iter: int = 100, max_iter_in: int = 100
+                 ) -> None:
+        # proxsuite's own caps (10000 outer x 1500 inner iterations) let one degenerate solve
+        # run for seconds; these bound a solve to milliseconds, and a level that hits them
+        # fails like any other (the ladder takes over; 3 iterations is the median here)
+        self.eps_abs, self.max_iter, self.max_iter_in = eps_abs, max_iter, max_iter_in
         self.retries = 0
-        self._qps: dict[tuple[int, int, int], proxsuite.proxqp.dense.QP] = {}
+        self._qps: dict[tuple[int, int, int, bool], proxsuite.proxqp.dense.QP] = {}
         self._lower: dict[int, NDArray[np.float64]] = {}
         self._ok = (
             proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED,
@@ -72,30 +77,34 @@ class ProxqpBackend:
         s = qp.settings
         if warm:  # must be set before init(): proxsuite 0.8.0 crashes when it is changed after
             s.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-        s.eps_abs, s.eps_rel, s.max_iter = self.eps_abs, 0.0, self.max_iter
+        s.eps_abs, s.eps_rel = self.eps_abs, 0.0
+        s.max_iter, s.max_iter_in = self.max_iter, self.max_iter_in
         # the default infeasibility thresholds (1e-4) misfire on problems whose optimum is a
         # vertex of the box and the equality rows, as lower priority levels often are
         s.eps_primal_inf = s.eps_dual_inf = min(self.eps_abs, 1e-8)
         s.verbose = False
         return qp
 
-    def solve(self, H, g, A, b, C, u, lb, ub):  # type: ignore[no-untyped-def]
+    def solve(self, H, g, A, b, C, u, lb, ub, warm=True):  # type: ignore[no-untyped-def]
+        """``warm=False`` for problems whose variables mean something else from one call to
+        the next (a lower level's null-space coordinates): a previous result would be a
+        bad start, so those keep their own, cold-started solver objects."""
         n, n_eq, n_in = H.shape[0], A.shape[0], C.shape[0]
-        key = (n, n_eq, n_in)
+        key = (n, n_eq, n_in, warm)
         lb = np.clip(lb, -_INF, _INF)
         ub = np.clip(ub, -_INF, _INF)
         Ap, bp = (A, b) if n_eq else (None, None)
         Cp, lp, up = (C, self._l_in(n_in), np.minimum(u, _INF)) if n_in else (None, None, None)
         qp = self._qps.get(key)
         if qp is None:
-            qp = self._new_qp(n, n_eq, n_in, warm=True)
+            qp = self._new_qp(n, n_eq, n_in, warm=warm)
             qp.init(H=H, g=g, A=Ap, b=bp, C=Cp, l=lp, u=up, l_box=lb, u_box=ub)
             self._qps[key] = qp
         else:
             qp.update(H=H, g=g, A=Ap, b=bp, C=Cp, l=lp, u=up, l_box=lb, u_box=ub)
         qp.solve()
         ok = qp.results.info.status in self._ok and bool(np.all(np.isfinite(qp.results.x)))
-        if not ok:
+        if not ok and warm:
             # warm starts occasionally end in a false infeasibility certificate: retry once
             # from scratch before giving up
             qp = self._new_qp(n, n_eq, n_in, warm=False)
@@ -119,7 +128,7 @@ class QpsolversBackend:
         elif name in ("proxqp",):
             self._opts = {"eps_abs": eps_abs, "eps_rel": 0.0}
 
-    def solve(self, H, g, A, b, C, u, lb, ub):  # type: ignore[no-untyped-def]
+    def solve(self, H, g, A, b, C, u, lb, ub, warm=True):  # type: ignore[no-untyped-def]
         kw: dict = {}
         if A.shape[0]:
             kw.update(A=A, b=b)

@@ -9,9 +9,13 @@ Level k solves
 Regularisers (e.g. Damping) add to their level's cost but reserve nothing below.
 Because a level's cost is strictly convex in A_j q_dot, all its optima share A_j q_dot, so the
 equalities keep exactly the optimal set of the levels above (strict priorities, not weights).
-The equality rows are orthonormalised by an SVD first, so that dependent rows (e.g. an
-avoidance Jacobian equal to the end-effector Jacobian) never reach the solver. eps (tiny)
-makes every level's solution unique without changing what it preserves.
+The equalities are not passed to the solver: an SVD of the rows above gives an orthonormal
+basis Z of their null space (dependent rows, e.g. an avoidance Jacobian equal to the
+end-effector Jacobian, drop out), and the level is solved for z in q_dot = q_dot* + Z z, with
+the constraints (and the box, as rows) widened by a tiny ``relax``. That keeps the levels above
+exactly and leaves z = 0 feasible, where equality rows on top of active inequalities made
+proxsuite run to its iteration cap. eps (tiny) makes every level's solution unique without
+changing what it preserves.
 """
 
 from __future__ import annotations
@@ -38,6 +42,10 @@ class QPController:
         regularization: eps added to every level's Hessian.
         rank_tol: singular values of the stacked upper-level rows below this are dropped.
         slack_weight: penalty on the inequality slack when level 1 must be softened.
+        relax: lower levels see the inequality rows and the box widened by this much: the
+            level above satisfies them only to the solver's tolerance, and a lower level
+            would otherwise face an empty or single-point feasible set (proxsuite then runs
+            to its iteration cap).
     """
 
     mode = "qp"
@@ -50,6 +58,7 @@ class QPController:
         regularization: float = 1e-10,
         rank_tol: float = 1e-9,
         slack_weight: float = 1e4,
+        relax: float = 1e-7,
     ) -> None:
         self.levels = [list(lv) for lv in levels]
         self.constraints = list(constraints)
@@ -58,6 +67,8 @@ class QPController:
         self.eps = regularization
         self.rank_tol = rank_tol
         self.slack_weight = slack_weight
+        self.relax = relax
+        self._no_eq, self._no_b = np.zeros((0, 0)), np.zeros(0)
         self._eye = np.zeros((0, 0))  # eps * I, made once for the robot's nv
         self.last_ok = True
         self.last_degraded = False
@@ -95,6 +106,7 @@ class QPController:
         G, h, lb, ub = self.constraint_rows(frame)
         if self._eye.shape[0] != nv:
             self._eye = self.eps * np.eye(nv)
+            self._no_eq = np.zeros((0, nv))
         eye = self._eye
         brake = np.clip(np.zeros(nv), lb, ub)
         if not (np.all(np.isfinite(G)) and np.all(np.isfinite(h))
@@ -108,13 +120,14 @@ class QPController:
             A, b, _, kept = stack_level(level, frame)
             if A.shape[0] == 0:
                 continue
-            H = A.T @ A + eye
-            g = -A.T @ b
             if upper:
-                Aeq, beq = self._equalities(np.vstack(upper), qdot)
+                Z = self._nullspace(np.vstack(upper))
+                if Z.shape[1] == 0:
+                    break  # the levels above use every degree of freedom
+                x, level_ok = self._solve_below(A, b, Z, qdot, G, h, lb, ub)
             else:
-                Aeq, beq = np.zeros((0, nv)), np.zeros(0)
-            x, level_ok = self._solve(H, g, Aeq, beq, G, h, lb, ub)
+                H, g = A.T @ A + eye, -A.T @ b
+                x, level_ok = self._solve(H, g, self._no_eq, self._no_b, G, h, lb, ub)
             if not level_ok and first:
                 x, level_ok = self._softened(H, g, G, h, lb, ub)
                 rung = 1 if level_ok else 2
@@ -133,11 +146,11 @@ class QPController:
         self.last_ok, self.last_degraded, self.last_rung = rung == 0, degraded, rung
         return qdot
 
-    def _solve(self, H, g, Aeq, beq, G, h, lb, ub):  # type: ignore[no-untyped-def]
+    def _solve(self, H, g, Aeq, beq, G, h, lb, ub, warm=True):  # type: ignore[no-untyped-def]
         if not (np.all(np.isfinite(H)) and np.all(np.isfinite(g)) and np.all(np.isfinite(beq))):
             return np.zeros(H.shape[0]), False
         try:
-            x, ok = self.backend.solve(H, g, Aeq, beq, G, h, lb, ub)
+            x, ok = self.backend.solve(H, g, Aeq, beq, G, h, lb, ub, warm=warm)
         except Exception:  # a solver that raises is a failed level, never a crashed loop
             return np.zeros(H.shape[0]), False
         return x, ok and bool(np.all(np.isfinite(x)))
@@ -160,10 +173,31 @@ class QPController:
         x, ok = self._solve(Hs, gs, np.zeros((0, n + m)), np.zeros(0), Gs, h, lbs, ubs)
         return x[:n], ok
 
-    def _equalities(
-        self, A_up: NDArray[np.float64], qdot: NDArray[np.float64]
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        U, s, Vt = np.linalg.svd(A_up, full_matrices=False)
+    def _nullspace(self, A_up: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(nv, k) orthonormal basis of the null space of the rows kept above."""
+        _, s, Vt = np.linalg.svd(A_up, full_matrices=True)
         r = int(np.sum(s > self.rank_tol * max(s[0], 1.0)))
-        Aeq = Vt[:r]
-        return Aeq, Aeq @ qdot
+        return Vt[r:].T
+
+    def _solve_below(self, A, b, Z, qdot, G, h, lb, ub):  # type: ignore[no-untyped-def]
+        """A lower level in the null space of the levels above: q_dot = q_dot* + Z z.
+
+        The levels above hold exactly by construction (no equality rows for the solver), and
+        the constraints, widened by ``relax``, leave z = 0 strictly feasible: the level above
+        met them to the solver's tolerance only.
+        """
+        k, r = Z.shape[1], self.relax
+        AZ = A @ Z
+        H = AZ.T @ AZ + self.eps * np.eye(k)
+        g = -AZ.T @ (b - A @ qdot)
+        C = np.vstack([G @ Z, Z, -Z])  # constraint rows, then the box as rows
+        u = np.concatenate([h - G @ qdot, ub - qdot, qdot - lb])
+        # unit rows: the same relax for every row, none that dwarfs the others; rows z cannot
+        # move (a joint the levels above fix completely) are left out
+        norm = np.sqrt(np.einsum("ij,ij->i", C, C))
+        keep = norm > 1e-9
+        C, u = C[keep] / norm[keep, None], u[keep] / norm[keep] + r
+        free = np.full(k, np.inf)
+        # z lives in this cycle's basis Z: last cycle's z is no start for it
+        z, ok = self._solve(H, g, np.zeros((0, k)), self._no_b, C, u, -free, free, warm=False)
+        return qdot + Z @ z, ok
