@@ -38,8 +38,11 @@ def reach_bound(robot: Any) -> float:
     return chain + float(max(local))
 
 
-def fine_clearance(res: Result) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Times (K,) and per-obstacle clearance (K, O) [m] on the collision-safe grid."""
+def fine_clearance(res: Result, resolution: float = RESOLUTION
+                   ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Times (K,) and per-obstacle clearance (K, O) [m] on the collision-safe grid (no capsule
+    point moves more than ``resolution`` [m] between two evaluated samples of a close cycle,
+    so the clearance between them is at most resolution / 2 below the smaller end)."""
     sc = res.scenario
     robot, obstacles = sc.robot, sc.obstacles
     radii = robot.radii
@@ -52,7 +55,7 @@ def fine_clearance(res: Result) -> tuple[NDArray[np.float64], NDArray[np.float64
     close = np.any(c[:-1] + c[1:] <= delta[:, None], axis=1)
     ts, cs = [res.t], [c]
     for k in np.flatnonzero(close):
-        n = min(MAX_SUBSTEPS, max(2, math.ceil(delta[k] / RESOLUTION)))
+        n = min(MAX_SUBSTEPS, max(2, math.ceil(delta[k] / resolution)))
         s = np.arange(1, n) / n
         qs = np.array([pin.interpolate(robot.model, res.q[k], res.q[k + 1], float(si))
                        for si in s])
@@ -74,7 +77,8 @@ def intervals(t: NDArray[np.float64], bad: NDArray[np.bool_]) -> list[list[float
     return [[float(t[i]), float(t[j])] for i, j in zip(starts, stops)]
 
 
-def compute_metrics(res: Result) -> dict[str, Any]:
+def compute_metrics(res: Result, resolution: float = RESOLUTION) -> dict[str, Any]:
+    """The metrics.json dictionary; ``resolution`` [m]: see :func:`fine_clearance`."""
     sc, stack = res.scenario, res.stack
     robot = sc.robot
     err = res.error
@@ -82,7 +86,7 @@ def compute_metrics(res: Result) -> dict[str, Any]:
     # first time the arm enters the scenario's activation zone (S below the threshold)
     active = np.any(res.S_min < sc.threshold, axis=1) if sc.obstacles else np.zeros(len(err), bool)
     first = int(np.argmax(active)) if np.any(active) else None
-    t_fine, c_fine = fine_clearance(res)
+    t_fine, c_fine = fine_clearance(res, resolution)
     obstacles = []
     for j, o in enumerate(sc.obstacles):
         obstacles.append({
@@ -126,7 +130,7 @@ def compute_metrics(res: Result) -> dict[str, Any]:
         },
         "obstacles": obstacles,
         "collided": any(o["collision_intervals"] for o in obstacles),
-        "clearance_resolution": RESOLUTION,
+        "clearance_resolution": resolution,
         "joint_limits": {
             "max_position_excess": float(excess.max()),
             "position_excess_per_joint": [float(v) for v in excess.max(axis=0)],

@@ -53,3 +53,38 @@ def test_hyperquadric_clearance_within_sampling_pitch():
     inside = clearance(np.array([[[0.0, -0.5, 0]]]), np.array([[[0.0, 0.5, 0]]]),
                        np.array([0.01]), [o])[0, 0, 0]
     assert inside < 0
+
+
+def test_hyperquadric_batch_minimum_and_signs_match_brute_force():
+    """The coarse-to-fine search keeps the batch minimum and every sign of a dense brute force,
+    including a short segment deep inside (far from the surface)."""
+    from taskqp.geometry.clearance import _key, _surface_points
+
+    rng = np.random.default_rng(7)
+    R = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+    R *= np.sign(np.linalg.det(R))
+    o = Hyperquadric("hq", np.array([0.1, 0.0, 0.2]), np.array([0.12, 0.05, 0.08]),
+                     np.array([2.0, 2.0, 2.0]), R)
+    K = 300
+    a = o.center + rng.uniform(-0.3, 0.3, (K, 3))
+    b = a + rng.normal(0.0, 0.05, (K, 3))
+    a[0], b[0] = o.center - 0.005, o.center + 0.005  # deep inside
+    r = np.full(1, 0.01)
+    c = clearance(a[:, None], b[:, None], r, [o])[:, 0, 0]
+    pts = _surface_points(_key(o))
+    lam = np.linspace(0, 1, 33)
+    brute = np.empty(K)
+    for i in range(K):
+        seg = a[i] + lam[:, None] * (b[i] - a[i])
+        d = np.linalg.norm(seg[:, None] - pts[None], axis=2).min()
+        inside = bool((o.pseudo_distance(seg) < 0).any())
+        brute[i] = (-d if inside else d) - r[0]
+    pitch = surface_pitch(o)
+    assert abs(c.min() - brute.min()) <= pitch
+    clear = np.abs(brute) > pitch
+    assert np.all(np.sign(c[clear]) == np.sign(brute[clear]))
+    assert c[0] < 0
+    # outside, every entry is exact or a lower bound (the brute force's segment is discretised,
+    # so it can only be larger)
+    bad = np.flatnonzero((brute > 0) & (c > brute + 1e-12))
+    assert len(bad) == 0, (bad, c[bad], brute[bad])

@@ -37,11 +37,11 @@ def _segment_point_distance(
 
 
 @lru_cache(maxsize=64)
-def _surface_points(obstacle_key: tuple) -> NDArray[np.float64]:
+def _surface_points(obstacle_key: tuple, n: int = _SURFACE_SAMPLES) -> NDArray[np.float64]:
     center, axes, expo, rot = (np.array(v) for v in obstacle_key)
     rot = rot.reshape(3, 3)
-    eta = np.linspace(-np.pi / 2, np.pi / 2, _SURFACE_SAMPLES)
-    om = np.linspace(-np.pi, np.pi, 2 * _SURFACE_SAMPLES, endpoint=False)
+    eta = np.linspace(-np.pi / 2, np.pi / 2, n)
+    om = np.linspace(-np.pi, np.pi, 2 * n, endpoint=False)
     E, W = np.meshgrid(eta, om, indexing="ij")
 
     def f(w: NDArray[np.float64], e: float) -> NDArray[np.float64]:
@@ -59,12 +59,17 @@ def _key(o: Hyperquadric) -> tuple:
     return (tuple(o.center), tuple(o.semi_axes), tuple(o.exponents), tuple(o.rotation.ravel()))
 
 
-def surface_pitch(o: Hyperquadric) -> float:
-    """Largest gap [m] between neighbouring surface samples of a hyperquadric."""
-    pts = _surface_points(_key(o)).reshape(_SURFACE_SAMPLES, 2 * _SURFACE_SAMPLES, 3)
+@lru_cache(maxsize=64)
+def _pitch(obstacle_key: tuple, n: int) -> float:
+    pts = _surface_points(obstacle_key, n).reshape(n, 2 * n, 3)
     d1 = np.linalg.norm(np.diff(pts, axis=0), axis=-1).max()
     d2 = np.linalg.norm(np.diff(pts, axis=1), axis=-1).max()
     return float(max(d1, d2))
+
+
+def surface_pitch(o: Hyperquadric) -> float:
+    """Largest gap [m] between neighbouring surface samples of a hyperquadric."""
+    return _pitch(_key(o), _SURFACE_SAMPLES)
 
 
 def clearance(
@@ -135,17 +140,45 @@ def _rotation_from_z(z: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.column_stack([x, y, z])
 
 
+_COARSE_SAMPLES = 12  # first pass: 12 x 24 points
+_CHUNK_ELEMENTS = 2_000_000  # segment-point pairs per vectorised block
+
+
+def _min_distance(a: NDArray[np.float64], b: NDArray[np.float64],
+                  pts: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Distance (K,) from each segment a->b (K, 3) to the nearest of pts (M, 3), in blocks."""
+    out = np.empty(len(a))
+    step = max(1, _CHUNK_ELEMENTS // len(pts))
+    for i in range(0, len(a), step):
+        sl = slice(i, i + step)
+        out[sl] = _segment_point_distance(a[sl, None], b[sl, None], pts[None]).min(axis=1)
+    return out
+
+
 def _sampled(
     a: NDArray[np.float64], b: NDArray[np.float64], radii: NDArray[np.float64], o: Hyperquadric
 ) -> NDArray[np.float64]:
-    """Clearance of capsules a->b (K, 3) to a sampled hyperquadric surface (within its pitch)."""
-    pts = _surface_points(_key(o))  # (M, 3)
-    out = np.empty(len(a))
+    """Clearance of capsules a->b (K, 3) to a sampled hyperquadric surface (within its pitch).
+
+    A coarse sampling first bounds every entry (true distance within one coarse pitch below
+    it); only the entries that may be the smallest, or near contact, are measured on the fine
+    sampling. The others get the coarse lower bound, so the minimum and every sign stay exact
+    to the fine pitch.
+    """
+    key = _key(o)
+    coarse = _min_distance(a, b, _surface_points(key, _COARSE_SAMPLES))
+    low = coarse - _pitch(key, _COARSE_SAMPLES)
+    fine = (low <= coarse.min()) | (low - radii <= 0.0)
+    dist = low.copy()
+    idx = np.flatnonzero(fine)
+    if len(idx):
+        dist[idx] = _min_distance(a[idx], b[idx], _surface_points(key))
+    # sign: inside if the capsule's axis dips below the surface
     lam = np.linspace(0.0, 1.0, 33)
-    for i in range(len(a)):
-        dmin = _segment_point_distance(a[i][None], b[i][None], pts).min()
-        # sign: inside if the capsule's axis dips below the surface
-        axis = a[i][None] + lam[:, None] * (b[i] - a[i])[None]
-        inside = bool((o.pseudo_distance(axis) < 0).any())
-        out[i] = (-dmin if inside else dmin) - radii[i]
-    return out
+    near = np.flatnonzero(_segment_point_distance(a, b, o.center[None])
+                          <= float(np.linalg.norm(o.semi_axes)))  # may reach inside
+    inside = np.zeros(len(a), bool)
+    if len(near):
+        axis = a[near, None] + lam[None, :, None] * (b[near] - a[near])[:, None]
+        inside[near] = (o.pseudo_distance(axis.reshape(-1, 3)) < 0).reshape(len(near), -1).any(1)
+    return np.where(inside, -dist, dist) - radii
