@@ -4,6 +4,7 @@
                [--view]
     taskqp compare [SCENARIO] --tasks A B ... [--out DIR]
     taskqp report [--quick] [--out DIR] [--jobs N]
+    taskqp sweep [--scenes N] [--seed S] [--robots R ...] [--tasks FILE] [--scene K]
 """
 
 from __future__ import annotations
@@ -67,6 +68,20 @@ def _parser() -> argparse.ArgumentParser:
                      help="short runs (coarser step, fewer variations): checks the pipeline")
     rep.add_argument("--out", default="docs", help="output folder (default docs/)")
     rep.add_argument("--jobs", type=int, help="worker processes (default: one per core)")
+    sw = sub.add_parser("sweep", help="a stack over many seeded random scenes")
+    sw.add_argument("--scenes", type=int, default=50, help="number of scenes (default 50)")
+    sw.add_argument("--seed", type=int, default=0, help="seed of the scene generator")
+    sw.add_argument("--robots", nargs="+", default=["iiwa14", "panda"],
+                    help="robots, taken in turn (default iiwa14 panda)")
+    sw.add_argument("--tasks", default=DEFAULT_TASKS, help="task stack name or file")
+    sw.add_argument("--solver", help="QP solver override")
+    sw.add_argument("--dt", type=_positive("--dt"), default=0.01, help="control period [s]")
+    sw.add_argument("--duration", type=_positive("--duration"),
+                    help="run length [s] (default: one turn of each scene's circle)")
+    sw.add_argument("--jobs", type=int, help="worker processes (default: one per core)")
+    sw.add_argument("--scene", type=int, metavar="INDEX",
+                    help="rerun one scene alone and write its recording too")
+    sw.add_argument("--out", default="out/sweep", help="output folder (default out/sweep)")
     lst = sub.add_parser("list", help="list scenarios, task stacks, robots and solvers")
     lst.add_argument("--tasks", help="list this stack's parameters (for --set) instead")
     return p
@@ -242,6 +257,61 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from .config import resolve
+    from .sweep import specs, sweep
+    from .sweep.scenes import SceneSpec
+
+    if args.scenes < 1:
+        raise ConfigError("--scenes", args.scenes, "at least 1 scene")
+    resolve("tasks", args.tasks)  # fail now, not in every worker
+    for r in args.robots:
+        from .robot import load_robot
+
+        load_robot(r)
+    out = Path(args.out)
+    if args.scene is not None:
+        return _one_scene(SceneSpec(args.seed, args.scene, args.robots[args.scene
+                                    % len(args.robots)], args.tasks, args.dt, args.duration,
+                                    args.solver), out)
+    command = " ".join(["taskqp sweep", f"--scenes {args.scenes}", f"--seed {args.seed}",
+                        "--robots " + " ".join(args.robots), f"--tasks {args.tasks}",
+                        f"--dt {args.dt:g}"] + ([f"--duration {args.duration:g}"]
+                                                if args.duration else [])
+                       + ([f"--solver {args.solver}"] if args.solver else []))
+    sp = specs(args.scenes, args.seed, args.robots, args.tasks, args.dt, args.duration,
+               args.solver)
+    print(f"taskqp: {args.scenes} scenes, {args.tasks} on {', '.join(args.robots)}",
+          file=sys.stderr)
+    res = sweep(sp, out, jobs=args.jobs, command=command)
+    print(res.table.split("\n\n", 1)[1] if "\n\n" in res.table else res.table)
+    print(f"wrote {', '.join(str(p) for p in res.paths)}")
+    return 0
+
+
+def _one_scene(spec, out: Path) -> int:  # type: ignore[no-untyped-def]
+    """``--scene K``: the scene of a sweep alone, with metrics.json and a recording."""
+    from . import load_stack, simulate
+    from .recording import record
+    from .sweep.scenes import InvalidScene, make_scene
+
+    try:
+        sc, drawn = make_scene(spec)
+    except InvalidScene as exc:
+        raise ConfigError(f"scene {spec.index}", spec.robot, f"a valid scene ({exc})") from None
+    st = load_stack(spec.tasks, sc, solver=spec.solver)
+    print(f"taskqp: scene {spec.index} ({spec.robot}): {', '.join(drawn['obstacles'])}",
+          file=sys.stderr)
+    res = simulate(sc, st, progress=sys.stderr.isatty())
+    out.mkdir(parents=True, exist_ok=True)
+    rrd = out / f"scene_{spec.index}.rrd"
+    record(res, rrd)
+    _write_json(out / f"scene_{spec.index}.json", res.metrics)
+    print(summary(res.metrics))
+    print(f"  wrote            {out / f'scene_{spec.index}.json'}, {rrd}")
+    return 0
+
+
 def cmd_list(args: argparse.Namespace) -> int:
     from .config import available
 
@@ -277,6 +347,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return cmd_compare(args)
         if args.command == "report":
             return cmd_report(args)
+        if args.command == "sweep":
+            return cmd_sweep(args)
         return cmd_list(args)
     except TaskqpError as exc:
         print(f"taskqp: error: {exc}", file=sys.stderr)

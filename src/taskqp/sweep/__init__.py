@@ -1,0 +1,227 @@
+"""``taskqp sweep``: a stack over many seeded random scenes, on a process pool.
+
+``run_scene(spec) -> row`` is pure and picklable (scene from the spec, one simulation, one
+flat dictionary), so a distributed engine can replace :func:`taskqp.pool.run_all`. A scene
+that cannot be started is an ``"invalid"`` row, reported apart; an exception inside the run
+is a ``"crash"`` row, never a lost sweep.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+import traceback
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from ..pool import default_jobs, run_all
+from .scenes import InvalidScene, SceneSpec, make_scene
+
+__all__ = ["SceneSpec", "Sweep", "run_scene", "specs", "summarize", "sweep"]
+
+VELOCITY_TOL = 1e-6  # relative: |q_dot| <= v_max (1 + tol)
+#: [m] collision grid of the sweep's metrics (a single run uses 1e-4): between two evaluated
+#: samples no capsule point moves more than this, so a contact shallower than half of it could
+#: fall between them; scenes whose clearance comes that close are counted as near misses
+RESOLUTION = 1e-3
+POSITION_TOL = 1e-6  # [rad]
+
+
+def specs(n: int, seed: int, robots: Sequence[str], tasks: str = "qp", dt: float = 0.01,
+          duration: float | None = None, solver: str | None = None) -> list[SceneSpec]:
+    """n scenes, the robots taken in turn."""
+    return [SceneSpec(seed, i, robots[i % len(robots)], tasks, dt, duration, solver)
+            for i in range(n)]
+
+
+def run_scene(spec: SceneSpec) -> dict[str, Any]:
+    """One scene: its row of the sweep table."""
+    from ..config import load_stack
+    from ..errors import TaskqpError
+    from ..metrics import compute_metrics
+    from ..simulate import simulate
+
+    t0 = time.perf_counter()
+    row: dict[str, Any] = {"index": spec.index, "seed": spec.seed, "robot": spec.robot,
+                           "tasks": spec.tasks}
+    try:
+        sc, drawn = make_scene(spec)
+    except InvalidScene as exc:
+        return row | {"status": "invalid", "reason": str(exc)}
+    row |= drawn
+    try:
+        st = load_stack(spec.tasks, sc, solver=spec.solver)
+        with np.errstate(all="ignore"):
+            res = simulate(sc, st, compute_metrics=False)
+            res.metrics = compute_metrics(res, RESOLUTION)
+    except TaskqpError as exc:
+        return row | {"status": "invalid", "reason": str(exc)}
+    except Exception as exc:  # a crash is a result of the sweep, with where it happened
+        tb = traceback.extract_tb(exc.__traceback__)[-1]
+        return row | {"status": "crash", "reason": f"{type(exc).__name__}: {exc} "
+                      f"({Path(tb.filename).name}:{tb.lineno})"}
+    m = res.metrics
+    jl = m["joint_limits"]
+    a_lim = _acceleration_limit(st)
+    row |= {
+        "status": "ok",
+        "collided": bool(m["collided"]),
+        "min_clearance": min((o["min_clearance"] for o in m["obstacles"]), default=math.inf),
+        "near_miss": bool(not m["collided"] and min(
+            (o["min_clearance"] for o in m["obstacles"]), default=math.inf) < RESOLUTION / 2),
+        "position_excess": jl["max_position_excess"],
+        "velocity_ratio": jl["max_velocity_ratio"],
+        "max_acceleration": m["max_joint_acceleration"],
+        "acceleration_limit": a_lim,
+        "limit_excess": bool(jl["max_position_excess"] > POSITION_TOL
+                             or jl["max_velocity_ratio"] > 1.0 + VELOCITY_TOL
+                             or (a_lim is not None
+                                 and m["max_joint_acceleration"] > a_lim * (1 + 1e-6))),
+        "infeasible_cycles": m["infeasible_cycles"],
+        "infeasible_at_start": bool(len(res.ok) and not res.ok[0]),
+        "degraded_cycles": m["degraded_cycles"],
+        "guard_corrected_cycles": (m["guard"] or {}).get("corrected_cycles", 0),
+        "error_max": m["tracking_error"]["max"],
+        "error_rms": m["tracking_error"]["rms"],
+        "error_final": m["tracking_error"]["final"],
+        "cycle_median_us": m["cycle_time_us"]["median"],
+        "cycle_p99_us": m["cycle_time_us"]["p99"],
+        "steps": m["steps"],
+    }
+    row["wall_s"] = time.perf_counter() - t0
+    return row
+
+
+def _acceleration_limit(stack: Any) -> float | None:
+    """The smallest acceleration limit the stack promises (guard or constraint) [rad/s^2]."""
+    lims = []
+    if stack.guard is not None and stack.guard.a_max is not None:
+        lims.append(float(np.min(stack.guard.a_max)))
+    for c in stack.constraints:
+        if type(c).__name__ == "JointAccelerationLimits":
+            lims.append(float(np.min(c.a_max)))
+    return min(lims) if lims else None
+
+
+@dataclass
+class Sweep:
+    """The rows of a sweep and where they were written."""
+
+    rows: list[dict[str, Any]]
+    summary: list[dict[str, Any]]
+    table: str
+    paths: list[Path]
+
+
+def _pct(v: Sequence[float], p: float) -> float:
+    return float(np.percentile(v, p)) if len(v) else float("nan")
+
+
+def summarize(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One line per (robot, tasks) and one for all."""
+    groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for r in rows:
+        groups.setdefault((r["robot"], r["tasks"]), []).append(r)
+    if len(groups) > 1:
+        groups[("all", "all")] = list(rows)
+    out = []
+    for (robot, tasks), rs in groups.items():
+        ok = [r for r in rs if r["status"] == "ok"]
+        good = [r for r in ok if not r["collided"] and not r["limit_excess"]]
+        err = [r["error_max"] for r in ok]
+        out.append({
+            "robot": robot, "tasks": tasks, "scenes": len(rs),
+            "invalid_at_start": sum(r["status"] == "invalid" for r in rs),
+            "run": len(ok),
+            "success_rate": len(good) / len(ok) if ok else float("nan"),
+            "collisions": sum(r["collided"] for r in ok),
+            "near_misses": sum(r["near_miss"] for r in ok),
+            "limit_excess": sum(r["limit_excess"] for r in ok),
+            "crashes": sum(r["status"] == "crash" for r in rs),
+            "infeasible_cycles": sum(r["infeasible_cycles"] for r in ok),
+            "scenes_with_infeasible_cycles": sum(r["infeasible_cycles"] > 0 for r in ok),
+            "infeasible_at_start": sum(r["infeasible_at_start"] for r in ok),
+            "degraded_cycles": sum(r["degraded_cycles"] for r in ok),
+            "guard_corrected_cycles": sum(r["guard_corrected_cycles"] for r in ok),
+            "error_max_median": _pct(err, 50), "error_max_p95": _pct(err, 95),
+            "error_max_max": max(err) if err else float("nan"),
+            "error_final_median": _pct([r["error_final"] for r in ok], 50),
+            "cycle_median_us": _pct([r["cycle_median_us"] for r in ok], 50),
+            "cycle_p99_us_max": max((r["cycle_p99_us"] for r in ok), default=float("nan")),
+        })
+    return out
+
+
+def render(summary: Sequence[dict[str, Any]], rows: Sequence[dict[str, Any]],
+           command: str) -> str:
+    """The sweep's markdown: the summary table, then every scene that was not a success."""
+    head = ["robot", "stack", "scenes", "invalid at start", "run", "success", "collisions",
+            f"near misses (< {1e3 * RESOLUTION / 2:g} mm)", "limit excess", "crashes", "infeasible cycles (scenes)", "infeasible at start",
+            "max error median / p95 / max [mm]", "final error median [mm]",
+            "cycle median / worst p99 [us]"]
+    lines = [f"Generated by `{command}`.", "",
+             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for s in summary:
+        lines.append("| " + " | ".join([
+            s["robot"], s["tasks"], str(s["scenes"]), str(s["invalid_at_start"]), str(s["run"]),
+            f"{100 * s['success_rate']:.1f} %", str(s["collisions"]), str(s["near_misses"]),
+            str(s["limit_excess"]),
+            str(s["crashes"]),
+            f"{s['infeasible_cycles']} ({s['scenes_with_infeasible_cycles']})",
+            str(s["infeasible_at_start"]),
+            f"{1e3 * s['error_max_median']:.1f} / {1e3 * s['error_max_p95']:.1f} / "
+            f"{1e3 * s['error_max_max']:.1f}",
+            f"{1e3 * s['error_final_median']:.2f}",
+            f"{s['cycle_median_us']:.0f} / {s['cycle_p99_us_max']:.0f}",
+        ]) + " |")
+    bad = [r for r in rows if r["status"] != "ok" or r["collided"] or r["limit_excess"]]
+    if bad:
+        lines += ["", "Scenes that were not a success (rerun one with `--scene INDEX`):", ""]
+        for r in bad:
+            what = r.get("reason") if r["status"] != "ok" else ", ".join(
+                w for w, on in (("collides", r["collided"]),
+                                ("exceeds a limit", r["limit_excess"])) if on)
+            lines.append(f"- scene {r['index']} ({r['robot']}, {r['status']}): {what}")
+    infeasible = [r for r in rows if r["status"] == "ok" and r["infeasible_cycles"]]
+    if infeasible:
+        lines += ["", "Scenes with infeasible cycles (each cycle softened or braked, counted): "
+                  + ", ".join(f"{r['index']} ({r['infeasible_cycles']})" for r in infeasible)]
+    return "\n".join(lines) + "\n"
+
+
+def _clean(v: Any) -> Any:
+    if isinstance(v, dict):
+        return {k: _clean(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_clean(x) for x in v]
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+def _write(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def sweep(scene_specs: Sequence[SceneSpec], out: str | Path, jobs: int | None = None,
+          command: str = "taskqp sweep", progress: bool = True) -> Sweep:
+    """Run every scene and write ``sweep.md``, ``sweep.json`` (rows and summary) under out."""
+    jobs = default_jobs() if jobs is None else jobs
+    rows = run_all(run_scene, list(scene_specs), jobs=jobs, what="scene",
+                   label=lambda s: f"{s.robot} #{s.index}", progress=progress)
+    summary = summarize(rows)
+    table = render(summary, rows, command)
+    out = Path(out)
+    data = {"command": command, "specs": [asdict(s) for s in scene_specs], "summary": summary,
+            "rows": rows}
+    _write(out / "sweep.json", json.dumps(_clean(data), indent=1) + "\n")
+    _write(out / "sweep.md", table)
+    return Sweep(rows, summary, table, [out / "sweep.md", out / "sweep.json"])

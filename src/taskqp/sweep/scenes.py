@@ -1,0 +1,138 @@
+"""Seeded random scenes: a start configuration, a circle that starts at the end effector, and
+spheres, ellipsoids and hyperquadrics on the path and near the arm.
+
+``make_scene(SceneSpec(...))`` is deterministic: the same spec gives the same scene on any
+machine, so a failing scene can be rerun alone (``taskqp sweep --scene K``).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..geometry import Hyperquadric, clearance
+from ..geometry.segment import PairField
+from ..reference import Circle
+from ..robot import RobotModel, load_robot
+from ..scenario import Scenario
+
+KINDS = ("sphere", "ellipsoid", "hyperquadric")
+MAX_TRIES = 30  # redraws of one obstacle before the scene is reported invalid
+CLEAR_AT_START = 0.01  # [m] surface clearance every obstacle keeps from the arm at q0
+S_AT_START = 1.0  # and pseudo-distance (inflated shapes are larger than the clearance says)
+
+
+@dataclass(frozen=True)
+class SceneSpec:
+    """One scene of a sweep (names and numbers only: picklable, reproducible).
+
+    Attributes:
+        seed: the sweep's seed; index: the scene's number in it.
+        robot: robot name for load_robot.
+        tasks: stack name or file.
+        dt, duration: control period and run length [s] (duration None: one turn).
+        solver: QP solver override (None: the stack's).
+    """
+
+    seed: int
+    index: int
+    robot: str
+    tasks: str = "qp"
+    dt: float = 0.01
+    duration: float | None = None
+    solver: str | None = None
+
+
+class InvalidScene(Exception):
+    """The drawn scene cannot be started (reported apart from the runs)."""
+
+
+@functools.lru_cache(maxsize=8)
+def _robot(name: str) -> RobotModel:
+    return load_robot(name)
+
+
+def _rotation(rng: np.random.Generator) -> np.ndarray:
+    qv = rng.normal(size=4)
+    w, x, y, z = qv / np.linalg.norm(qv)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def _obstacle(rng: np.random.Generator, name: str, kind: str, center: np.ndarray) -> Hyperquadric:
+    if kind == "sphere":
+        return Hyperquadric.sphere(name, center, float(rng.uniform(0.02, 0.06)))
+    axes = rng.uniform(0.02, 0.07, size=3)
+    exps = np.ones(3) if kind == "ellipsoid" else np.full(3, float(rng.choice([2.0, 3.0])))
+    return Hyperquadric(name, center, axes, exponents=exps, rotation=_rotation(rng))
+
+
+def make_scene(spec: SceneSpec) -> tuple[Scenario, dict[str, object]]:
+    """The scenario of ``spec`` and a description of what was drawn.
+
+    Raises:
+        InvalidScene: no start configuration or obstacle placement clear of the arm was found,
+            or the scenario's own validation refused the scene.
+    """
+    rng = np.random.default_rng([spec.seed, spec.index])
+    robot = _robot(spec.robot)
+    lo = np.where(np.isfinite(robot.q_lower), robot.q_lower, -math.pi)
+    hi = np.where(np.isfinite(robot.q_upper), robot.q_upper, math.pi)
+    margin = 0.1 * (hi - lo)
+    for _ in range(MAX_TRIES):  # a start with the end effector well above the floor
+        q0 = rng.uniform(lo + margin, hi - margin)
+        ee = robot.ee_position(q0)
+        if ee[2] > 0.2 and np.linalg.norm(ee[:2]) > 0.2:
+            break
+    else:
+        raise InvalidScene("no start configuration with the end effector above 0.2 m")
+    radius = float(rng.uniform(0.05, 0.15))
+    theta0 = float(rng.uniform(0.0, 2.0 * math.pi))
+    center = ee - radius * np.array([math.cos(theta0), math.sin(theta0), 0.0])
+    period = float(rng.uniform(2.0, 4.0))
+    timing = str(rng.choice(["smooth", "constant"]))
+    ref = Circle(center=center, radius=radius, period=period, timing=timing,  # type: ignore[arg-type]
+                 theta0=theta0)
+    a, b = robot.segments(q0)
+    obstacles: list[Hyperquadric] = []
+    placed: list[str] = []
+    for j in range(int(rng.integers(1, 5))):
+        kind = str(rng.choice(KINDS))
+        where = "path" if rng.random() < 0.5 else "arm"
+        for _ in range(MAX_TRIES):
+            if where == "path":  # on the circle, away from its start
+                th = theta0 + rng.uniform(0.25, 0.9) * 2.0 * math.pi
+                c = center + radius * np.array([math.cos(th), math.sin(th), 0.0])
+                c = c + rng.normal(0.0, 0.015, size=3)
+            else:  # near a random point of a random link
+                i = int(rng.integers(len(a)))
+                p = a[i] + rng.random() * (b[i] - a[i])
+                d = rng.normal(size=3)
+                c = p + d / np.linalg.norm(d) * (robot.capsules[i].radius
+                                                 + rng.uniform(0.08, 0.2))
+            o = _obstacle(rng, f"{kind}_{j}", kind, c)
+            gap = clearance(a[None], b[None], robot.radii, [o])[0].min()
+            S = PairField([o], robot.radii).evaluate(a, b).S.min()
+            if gap > CLEAR_AT_START and S > S_AT_START:
+                obstacles.append(o)
+                placed.append(f"{kind}@{where}")
+                break
+        else:
+            raise InvalidScene(f"no place for obstacle {j} ({kind} near the {where}) clear of "
+                               "the arm at q0")
+    duration = spec.duration if spec.duration is not None else period
+    from ..errors import TaskqpError
+
+    try:
+        sc = Scenario(name=f"sweep_{spec.seed}_{spec.index}", robot=robot, q0=q0,
+                      obstacles=obstacles, reference=ref, dt=spec.dt, duration=duration)
+    except TaskqpError as exc:
+        raise InvalidScene(str(exc)) from None
+    return sc, {"obstacles": placed, "circle_radius": radius, "period": period,
+                "timing": timing}
