@@ -283,7 +283,18 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                args.solver)
     print(f"taskqp: {args.scenes} scenes, {args.tasks} on {', '.join(args.robots)}",
           file=sys.stderr)
-    res = sweep(sp, out, jobs=args.jobs, command=command)
+    def _term(signum: int, _frame: object) -> None:
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGTERM, _term)
+    try:
+        res = sweep(sp, out, jobs=args.jobs, command=command)
+    except KeyboardInterrupt:
+        print(f"taskqp: sweep interrupted; the scenes finished so far are in {out}/sweep.md",
+              file=sys.stderr)
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, old)
     print(res.table.split("\n\n", 1)[1] if "\n\n" in res.table else res.table)
     print(f"wrote {', '.join(str(p) for p in res.paths)}")
     return 0

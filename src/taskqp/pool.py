@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -27,7 +28,7 @@ def default_jobs() -> int:
 
 
 class Progress:
-    """A progress line on stderr: a bar on a terminal, else one line every 10 %."""
+    """A progress line on stderr: a bar on a terminal, else a line every 10 % or 30 s."""
 
     def __init__(self, total: int, what: str, enabled: bool = True) -> None:
         self.total, self.what, self.enabled = total, what, enabled and total > 0
@@ -35,6 +36,7 @@ class Progress:
         self.t0 = time.perf_counter()
         self.tty = sys.stderr.isatty()
         self._last_tenth = -1
+        self._last_line = self.t0
 
     def step(self, label: str = "") -> None:
         self.done += 1
@@ -51,8 +53,9 @@ class Progress:
                 sys.stderr.write("\n")
         else:
             tenth = 10 * self.done // self.total
-            if tenth != self._last_tenth:
-                self._last_tenth = tenth
+            now = time.perf_counter()
+            if tenth != self._last_tenth or now - self._last_line > 30.0:
+                self._last_tenth, self._last_line = tenth, now
                 sys.stderr.write(f"  {msg}\n")
         sys.stderr.flush()
 
@@ -65,13 +68,17 @@ def run_all(
     what: str = "job",
     label: Callable[[T], str] = lambda item: "",
     progress: bool = True,
+    done: dict[int, R] | None = None,
 ) -> list[R]:
     """``[fn(item) for item in items]`` on ``jobs`` worker processes (default: one per core).
 
     ``fn`` must be a module-level function; workers are started with ``spawn`` (no state is
-    inherited, the same as on a remote engine). ``jobs=1`` runs in this process. Ctrl-C cancels
-    the jobs not yet started and re-raises KeyboardInterrupt.
+    inherited, the same as on a remote engine). ``jobs=1`` runs in this process. Ctrl-C (or
+    SIGTERM turned into KeyboardInterrupt by the caller) cancels the jobs not yet started and
+    re-raises; ``done`` (item index -> result), when given, holds every result finished by
+    then, so that the caller can keep them. Workers ignore SIGINT: only this process decides.
     """
+    done = {} if done is None else done
     jobs = default_jobs() if jobs is None else jobs
     if jobs < 1:
         from .errors import ConfigError
@@ -79,25 +86,28 @@ def run_all(
         raise ConfigError("jobs", jobs, "at least 1 worker process")
     bar = Progress(len(items), what, progress)
     if jobs == 1 or len(items) <= 1:
-        out = []
-        for it in items:
-            out.append(fn(it))
+        for i, it in enumerate(items):
+            done[i] = fn(it)
             bar.step(label(it))
-        return out
-    results: list[R | None] = [None] * len(items)
+        return [done[i] for i in range(len(items))]
     ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=min(jobs, len(items)), mp_context=ctx) as ex:
+    with ProcessPoolExecutor(max_workers=min(jobs, len(items)), mp_context=ctx,
+                             initializer=_ignore_sigint) as ex:
         pending: dict[Future[R], int] = {ex.submit(fn, it): i for i, it in enumerate(items)}
         try:
             while pending:
-                done, _ = wait(pending, return_when=FIRST_COMPLETED)
-                for f in done:
+                finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for f in finished:
                     i = pending.pop(f)
-                    results[i] = f.result()
+                    done[i] = f.result()
                     bar.step(label(items[i]))
         except BaseException:
             for f in pending:
                 f.cancel()
             ex.shutdown(wait=False, cancel_futures=True)
             raise
-    return results  # type: ignore[return-value]
+    return [done[i] for i in range(len(items))]
+
+
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)

@@ -215,13 +215,27 @@ def sweep(scene_specs: Sequence[SceneSpec], out: str | Path, jobs: int | None = 
           command: str = "taskqp sweep", progress: bool = True) -> Sweep:
     """Run every scene and write ``sweep.md``, ``sweep.json`` (rows and summary) under out."""
     jobs = default_jobs() if jobs is None else jobs
-    rows = run_all(run_scene, list(scene_specs), jobs=jobs, what="scene",
-                   label=lambda s: f"{s.robot} #{s.index}", progress=progress)
+    finished: dict[int, dict[str, Any]] = {}
+    try:
+        rows = run_all(run_scene, list(scene_specs), jobs=jobs, what="scene",
+                       label=lambda s: f"{s.robot} #{s.index}", progress=progress,
+                       done=finished)
+    except KeyboardInterrupt:  # keep what was run, say so, and stop
+        rows = [finished[i] for i in sorted(finished)]
+        _save(rows, scene_specs, Path(out), command, interrupted=True)
+        raise
+    return _save(rows, scene_specs, Path(out), command, interrupted=False)
+
+
+def _save(rows: list[dict[str, Any]], scene_specs: Sequence[SceneSpec], out: Path,
+          command: str, interrupted: bool) -> Sweep:
     summary = summarize(rows)
     table = render(summary, rows, command)
-    out = Path(out)
-    data = {"command": command, "specs": [asdict(s) for s in scene_specs], "summary": summary,
-            "rows": rows}
+    if interrupted:
+        table = (f"**Interrupted after {len(rows)} of {len(scene_specs)} scenes**; the table "
+                 "holds those.\n\n" + table)
+    data = {"command": command, "interrupted": interrupted,
+            "specs": [asdict(s) for s in scene_specs], "summary": summary, "rows": rows}
     _write(out / "sweep.json", json.dumps(_clean(data), indent=1) + "\n")
     _write(out / "sweep.md", table)
     return Sweep(rows, summary, table, [out / "sweep.md", out / "sweep.json"])

@@ -1,0 +1,109 @@
+"""`taskqp sweep`: seeded scenes, a process pool, one table; the default QP over a CI-sized
+sweep: no collision, no limit excess, no crash, every infeasible cycle counted."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from taskqp.sweep import run_scene, summarize
+from taskqp.sweep.scenes import SceneSpec, make_scene
+
+ROOT = Path(__file__).resolve().parents[2]
+CI_SCENES = 50
+
+
+def test_a_scene_is_a_pure_function_of_its_spec():
+    spec = SceneSpec(3, 5, "iiwa14")
+    (a, da), (b, db) = make_scene(spec), make_scene(spec)
+    np.testing.assert_array_equal(a.q0, b.q0)
+    assert da == db and [o.name for o in a.obstacles] == [o.name for o in b.obstacles]
+    for oa, ob in zip(a.obstacles, b.obstacles):
+        np.testing.assert_array_equal(oa.center, ob.center)
+    other, _ = make_scene(SceneSpec(3, 6, "iiwa14"))
+    assert not np.array_equal(a.q0, other.q0)
+    # the circle starts at the end effector, and the arm starts clear of every obstacle
+    x0, _ = a.reference(0.0)
+    assert np.linalg.norm(x0 - a.robot.ee_position(a.q0)) < 1e-9
+
+
+def test_an_exception_in_the_loop_is_a_crash_row_not_a_lost_sweep(tmp_path):
+    bad = tmp_path / "raises.py"
+    bad.write_text(
+        "from taskqp import Stack\n"
+        "from taskqp.tasks import Tracking\n"
+        "class Boom(Tracking):\n"
+        "    def compute(self, frame):\n"
+        "        if frame.t > 0.05:\n"
+        "            raise RuntimeError('boom')\n"
+        "        return super().compute(frame)\n"
+        "def stack(scenario):\n"
+        "    return Stack(levels=[[Boom()]])\n")
+    row = run_scene(SceneSpec(0, 0, "iiwa14", str(bad), duration=0.2))
+    assert row["status"] == "crash" and "RuntimeError: boom" in row["reason"]
+    s = summarize([row])[0]
+    assert s["crashes"] == 1 and s["run"] == 0
+
+
+@pytest.fixture(scope="module")
+def ci_sweep(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep")
+    r = subprocess.run([sys.executable, "-m", "taskqp.cli", "sweep", "--scenes", str(CI_SCENES),
+                        "--duration", "1.0", "--out", str(out)], capture_output=True,
+                       text=True, cwd=ROOT, timeout=3000)
+    assert r.returncode == 0, r.stderr
+    return out, r
+
+
+def test_ci_sweep_writes_one_table_and_accounts_for_every_scene(ci_sweep):
+    out, r = ci_sweep
+    data = json.loads((out / "sweep.json").read_text())
+    rows, summary = data["rows"], data["summary"]
+    assert len(rows) == CI_SCENES and sorted(r_["index"] for r_ in rows) == list(range(CI_SCENES))
+    total = next(s for s in summary if s["robot"] == "all")
+    assert total["scenes"] == CI_SCENES
+    assert total["run"] + total["invalid_at_start"] + total["crashes"] == CI_SCENES
+    assert total["infeasible_cycles"] == sum(x.get("infeasible_cycles", 0) for x in rows)
+    assert {x["robot"] for x in rows} == {"iiwa14", "panda"}
+    assert total["run"] >= 0.8 * CI_SCENES  # the generator rarely draws an invalid scene
+    assert "| all | all |" in (out / "sweep.md").read_text() and "scene " in r.stderr
+
+
+def test_default_qp_never_collides_exceeds_a_limit_or_crashes(ci_sweep):
+    out, _ = ci_sweep
+    rows = json.loads((out / "sweep.json").read_text())["rows"]
+    ran = [x for x in rows if x["status"] == "ok"]
+    assert not [x["index"] for x in rows if x["status"] == "crash"]
+    assert not [x["index"] for x in ran if x["collided"]]
+    assert not [x["index"] for x in ran if x["limit_excess"]]
+    for x in ran:  # the acceleration limit the stack promises, and the speed limits
+        assert x["max_acceleration"] <= x["acceleration_limit"] * (1 + 1e-6)
+        assert x["velocity_ratio"] <= 1 + 1e-6
+
+
+def test_bad_sweep_input_is_one_line(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "taskqp.cli", "sweep", "--robots", "nope",
+                        "--out", str(tmp_path)], capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "nope" in r.stderr
+
+
+def test_sigterm_keeps_the_scenes_already_run(tmp_path):
+    import signal
+
+    p = subprocess.Popen([sys.executable, "-m", "taskqp.cli", "sweep", "--scenes", "40",
+                          "--duration", "0.3", "--out", str(tmp_path)], cwd=ROOT,
+                         stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    for line in p.stderr:  # the first progress line: some scenes are done
+        if "scene " in line and "/40" in line:
+            break
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=300)
+    assert p.returncode == 130, err
+    data = json.loads((tmp_path / "sweep.json").read_text())
+    assert data["interrupted"] is True and 0 < len(data["rows"]) < 40
+    assert "Interrupted after" in (tmp_path / "sweep.md").read_text()
