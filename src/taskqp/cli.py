@@ -259,6 +259,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     from .config import resolve
+    from .robot import load_robot
     from .sweep import specs, sweep
     from .sweep.scenes import SceneSpec
 
@@ -266,8 +267,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise ConfigError("--scenes", args.scenes, "at least 1 scene")
     resolve("tasks", args.tasks)  # fail now, not in every worker
     for r in args.robots:
-        from .robot import load_robot
-
         load_robot(r)
     out = Path(args.out)
     if args.scene is not None:

@@ -107,3 +107,13 @@ def test_sigterm_keeps_the_scenes_already_run(tmp_path):
     data = json.loads((tmp_path / "sweep.json").read_text())
     assert data["interrupted"] is True and 0 < len(data["rows"]) < 40
     assert "Interrupted after" in (tmp_path / "sweep.md").read_text()
+
+
+def test_one_scene_is_rerun_alone_with_its_recording(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "taskqp.cli", "sweep", "--scene", "2",
+                        "--duration", "0.3", "--out", str(tmp_path)], capture_output=True,
+                       text=True, cwd=ROOT, timeout=600)
+    assert r.returncode == 0, r.stderr
+    m = json.loads((tmp_path / "scene_2.json").read_text())
+    assert m["scenario"] == "sweep_0_2" and m["steps"] == 30
+    assert (tmp_path / "scene_2.rrd").stat().st_size > 10_000
