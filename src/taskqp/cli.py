@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import os
 import signal
 import sys
@@ -19,6 +18,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from .errors import ConfigError, TaskqpError
+from .files import write_json
 
 DEFAULT_SCENARIO = "paper_iiwa14"
 DEFAULT_TASKS = "qp"
@@ -103,13 +103,6 @@ def _settings(items: Sequence[str]) -> dict[str, Any]:
     return out
 
 
-def _write_json(path: Path, data: Any) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(data, indent=2) + "\n")
-    os.replace(tmp, path)
-
-
 def _mm(v: float) -> str:
     return f"{1e3 * v:7.2f} mm"
 
@@ -163,7 +156,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         rec.close()
         if not args.no_recording:
             os.replace(tmp_rrd, rrd)
-    _write_json(out / "metrics.json", res.metrics)
+    write_json(out / "metrics.json", res.metrics)
     print(summary(res.metrics))
     wrote = [str(out / "metrics.json")] + ([] if args.no_recording else [str(rrd)])
     print(f"  wrote            {', '.join(wrote)}")
@@ -238,7 +231,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     widths = [max(len(row[i]) for row in table) for i in range(len(table[0]))]
     text = "\n".join("  ".join(c.ljust(w) for c, w in zip(row, widths)) for row in table)
     print(text)
-    _write_json(out / "compare.json", [r.metrics for r in results])
+    write_json(out / "compare.json", [r.metrics for r in results])
     print(f"wrote {fig} and {out / 'compare.json'}")
     return 0
 
@@ -316,7 +309,7 @@ def _one_scene(spec, out: Path) -> int:  # type: ignore[no-untyped-def]
     out.mkdir(parents=True, exist_ok=True)
     rrd = out / f"scene_{spec.index}.rrd"
     record(res, rrd)
-    _write_json(out / f"scene_{spec.index}.json", res.metrics)
+    write_json(out / f"scene_{spec.index}.json", res.metrics)
     print(summary(res.metrics))
     print(f"  wrote            {out / f'scene_{spec.index}.json'}, {rrd}")
     return 0

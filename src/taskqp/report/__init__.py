@@ -10,8 +10,6 @@ metrics, the claims with the source of each number) and ``figures/*.png`` under 
 from __future__ import annotations
 
 import datetime
-import json
-import os
 import subprocess
 import time
 import uuid
@@ -21,11 +19,12 @@ from typing import Any
 
 import numpy as np
 
+from ..files import write_json, write_text
 from ..pool import default_jobs, run_all
 from . import figures
 from .claims import Book, claims
 from .page import render
-from .runs import LABELS, STACKS, clean, plan, run
+from .runs import LABELS, STACKS, plan, run
 
 FIGURES = ("overview", "arm_paths", "pseudo_distance", "tracking_error", "joint_angles",
            "repulsion", "step_size")
@@ -66,13 +65,6 @@ def _git_commit() -> str:
         return out.stdout.strip() or "unknown"
     except (OSError, subprocess.SubprocessError):
         return "unknown"
-
-
-def _write(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 def build(out: str | Path = "docs", quick: bool = False, jobs: int | None = None,
@@ -142,7 +134,7 @@ def build(out: str | Path = "docs", quick: bool = False, jobs: int | None = None
         "claims": [asdict(c) for c in table],
         "runs": {k: {kk: vv for kk, vv in r.items() if kk != "series"} for k, r in runs.items()},
     }
-    _write(out / "reproduction.json", json.dumps(clean(data), indent=1) + "\n")
-    _write(out / "reproduction.md", page)
+    write_json(out / "reproduction.json", data, indent=1)
+    write_text(out / "reproduction.md", page)
     return Report(out / "reproduction.md", out / "reproduction.json",
                   [paths[k] for k in FIGURES], invocation, len(runs), failed)

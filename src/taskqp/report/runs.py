@@ -8,7 +8,6 @@ for the figures), so that runs can go to any process pool.
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -177,18 +176,3 @@ def run(spec: RunSpec) -> dict[str, Any]:
                          ("t", "q", "qdot", "x_ee", "x_d", "S_min", "force")}
     out["wall_time_s"] = time.perf_counter() - t0
     return out
-
-
-def clean(value: Any) -> Any:
-    """JSON-safe copy: NaN and infinities become None, arrays lists."""
-    if isinstance(value, dict):
-        return {k: clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [clean(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return clean(value.tolist())
-    if isinstance(value, (float, np.floating)):
-        return float(value) if math.isfinite(value) else None
-    if isinstance(value, np.integer):
-        return int(value)
-    return value

@@ -8,9 +8,7 @@ is a ``"crash"`` row, never a lost sweep.
 
 from __future__ import annotations
 
-import json
 import math
-import os
 import time
 import traceback
 from dataclasses import asdict, dataclass
@@ -19,6 +17,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from ..files import write_json, write_text
 from ..pool import default_jobs, run_all
 from .scenes import InvalidScene, SceneSpec, make_scene
 
@@ -194,23 +193,6 @@ def render(summary: Sequence[dict[str, Any]], rows: Sequence[dict[str, Any]],
     return "\n".join(lines) + "\n"
 
 
-def _clean(v: Any) -> Any:
-    if isinstance(v, dict):
-        return {k: _clean(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_clean(x) for x in v]
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    return v
-
-
-def _write(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
 def sweep(scene_specs: Sequence[SceneSpec], out: str | Path, jobs: int | None = None,
           command: str = "taskqp sweep", progress: bool = True) -> Sweep:
     """Run every scene and write ``sweep.md``, ``sweep.json`` (rows and summary) under out."""
@@ -236,6 +218,6 @@ def _save(rows: list[dict[str, Any]], scene_specs: Sequence[SceneSpec], out: Pat
                  "holds those.\n\n" + table)
     data = {"command": command, "interrupted": interrupted,
             "specs": [asdict(s) for s in scene_specs], "summary": summary, "rows": rows}
-    _write(out / "sweep.json", json.dumps(_clean(data), indent=1) + "\n")
-    _write(out / "sweep.md", table)
+    write_json(out / "sweep.json", data, indent=1)
+    write_text(out / "sweep.md", table)
     return Sweep(rows, summary, table, [out / "sweep.md", out / "sweep.json"])
