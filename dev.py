@@ -5,8 +5,8 @@
     python3 dev.py test [pytest options]      # the test suite
     python3 dev.py report [--quick]           # docs/reproduction.md and its figures
 
-Both create `.venv/` on first use and install the project into it (editable, with the test
-extra); they reinstall when `pyproject.toml` changes.
+Each creates `.venv/` on first use and installs the project into it (editable, with the test
+and bench extras); they reinstall when `pyproject.toml` changes.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ def _ensure_env() -> None:
     print("dev.py: installing taskqp and its dependencies (first run takes about a minute)",
           flush=True)
     pip = [str(BIN / "python"), "-m", "pip", "--disable-pip-version-check", "-q"]
-    subprocess.run([*pip, "install", "-e", f"{ROOT}[test]"], check=True)
+    subprocess.run([*pip, "install", "-e", f"{ROOT}[test,bench]"], check=True)
     STAMP.write_text(digest)
 
 

@@ -23,6 +23,7 @@ import proxsuite
 import taskqp
 from taskqp.recording import Recorder
 
+from . import pink_case
 from .timing import run_instrumented, stats_us
 
 STACKS = [("traditional_eq14", None), ("paper_eq25", None), ("paper_eq25_ee", None),
@@ -66,10 +67,10 @@ def case_floor(sc: taskqp.Scenario, reps: int) -> dict:
     captured: list[tuple] = []
     orig = backends.ProxqpBackend.solve
 
-    def capture(self, H, g, A, b, C, u, lb, ub):  # type: ignore[no-untyped-def]
-        if A.shape[0] == 0:
+    def capture(self, H, g, A, b, C, u, lb, ub, warm=True):  # type: ignore[no-untyped-def]
+        if warm and H.shape[0] == robot.nv:  # level 1 (lower levels are cold, in z)
             captured.append((H.copy(), g.copy(), C.copy(), u.copy(), lb.copy(), ub.copy()))
-        return orig(self, H, g, A, b, C, u, lb, ub)
+        return orig(self, H, g, A, b, C, u, lb, ub, warm)
 
     backends.ProxqpBackend.solve = capture
     try:
@@ -199,6 +200,21 @@ def markdown(res: dict) -> str:
     for r in sorted(res["scaling"], key=lambda r: r["obstacles"]):
         out.append(f"| {r['obstacles']} | {r['cycle_us']['median']:.1f} | "
                    f"{r['cycle_us']['p99']:.1f} | {r['ratio_to_paper_scene']:.2f} |")
+    if "pink" in res:
+        pk = res["pink"]
+        b = pk["pink_barrier"]
+        out += ["", f"Pink {pk['pink_version']} side by side (same robot, capsules, spheres, "
+                "reference, dt; benchmarks/pink_case.py says what differs):", "",
+                "| controller | cycle median [us] | p99 [us] | notes |", "|---|---|---|---|",
+                f"| Pink, SelfCollisionBarrier on {b['pairs']} capsule-sphere pairs | "
+                f"{b['cycle_us_median']:.1f} | {b['p99_us']:.1f} | {b['failed_cycles']} cycles "
+                f"raised NoSolutionFound (counted, then v = 0); max error "
+                f"{1e3 * b['max_error_m']:.1f} mm; min distance "
+                f"{1e3 * b['min_distance_m']:.1f} mm |",
+                f"| Pink, no barrier | {pk['pink_no_barrier']['cycle_us_median']:.1f} | | |",
+                f"| taskqp default QP | {pk['taskqp_qp']['cycle_us_median']:.1f} | "
+                f"{pk['taskqp_qp']['p99_us']:.1f} | x Pink with barrier: "
+                f"{pk['ratio_taskqp_to_pink']:.2f} |"]
     rc = res["recording"]
     out += ["", f"Recording: {rc['without_s']:.3f} s without, {rc['with_s']:.3f} s with "
             f"(+{100 * rc['overhead']:.1f} %, {rc['per_cycle_us']:.1f} us a cycle)."]
@@ -227,6 +243,11 @@ def main(argv: list[str] | None = None) -> int:
     res["stacks"] = case_stacks(sc, reps)
     log("case 2: the Pinocchio + proxsuite floor")
     res["floor"] = case_floor(sc, reps)
+    if pink_case.available():
+        log("case 3: Pink side by side")
+        res["pink"] = pink_case.case_pink(sc, reps)
+    else:
+        log("case 3: skipped (pip install -e '.[bench]' installs pin-pink)")
     log("case 4: scaling with the number of obstacles")
     res["scaling"] = case_scaling(sc, reps, counts)
     log("case 5: recording overhead")
