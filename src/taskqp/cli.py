@@ -130,6 +130,9 @@ def summary(m: dict[str, Any]) -> str:
         f"max accel {m['max_joint_acceleration']:.0f} rad/s^2",
         f"  cycle time       median {ct['median']:.0f} us   p99 {ct['p99']:.0f} us   "
         f"infeasible cycles {m['infeasible_cycles']} (degraded {m['degraded_cycles']})",
+        "  output guard     " + ("off (this stack sends its commands unchecked)"
+                                 if m.get("guard") is None else
+                                 f"corrected {m['guard']['corrected_cycles']} cycles"),
         f"  collided         {'YES' if m['collided'] else 'no'}",
     ]
     return "\n".join(lines)
