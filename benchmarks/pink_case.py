@@ -141,8 +141,8 @@ def _case_pink(sc: taskqp.Scenario, reps: int, version: str) -> dict[str, Any]:
             "min_distance_m": pk[-1]["min_distance_m"], "pairs": pk[-1]["pairs"],
             "failed_cycles": pk[-1]["failed_cycles"]},
         "pink_no_barrier": {"cycle_us_median": merged(pk0)},
-        "taskqp_qp": {"cycle_us_median": float(np.median(t)),
-                      "p99_us": float(np.percentile(t, 99))},
+        "taskqp_qp": {"cycle_us_median": float(np.median(t)) * 1e6,
+                      "p99_us": float(np.percentile(t, 99)) * 1e6},
     }
     out["ratio_taskqp_to_pink"] = out["taskqp_qp"]["cycle_us_median"] / \
         out["pink_barrier"]["cycle_us_median"]

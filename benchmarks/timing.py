@@ -83,11 +83,13 @@ def instrumented_controller(stack: taskqp.Stack, acc: Clock):  # type: ignore[no
 def run_instrumented(sc: taskqp.Scenario, stack: taskqp.Stack, keep_states: bool = False
                      ) -> Breakdown:
     """The simulate() loop with a clock around each stage (kinematics, distances, task and
-    constraint evaluation = assembly, and the rest of the controller = solve)."""
+    constraint evaluation = assembly, and the rest of the controller and the output guard =
+    solve)."""
     T, dt = sc.steps, sc.dt
     frame = Frame(sc.robot, sc.obstacles, sc.reference, dt)
     acc = Clock()
     ctrl = instrumented_controller(stack, acc)
+    guard = stack.guard  # part of every cycle, counted in "solve"
     kin, dis, asm, sol = (np.zeros(T) for _ in range(4))
     q = sc.q0.copy()
     model = sc.robot.model
@@ -103,6 +105,8 @@ def run_instrumented(sc: taskqp.Scenario, stack: taskqp.Stack, keep_states: bool
         frame.update_distances()
         t2 = clock()
         qdot = ctrl.solve(frame)
+        if guard is not None:
+            qdot, _ = guard.apply(frame, qdot)
         t3 = clock()
         kin[k], dis[k] = t1 - t0, t2 - t1
         asm[k] = acc.elapsed
