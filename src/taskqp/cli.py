@@ -311,7 +311,9 @@ def _one_scene(spec, out: Path) -> int:  # type: ignore[no-untyped-def]
     res = simulate(sc, st, progress=sys.stderr.isatty())
     out.mkdir(parents=True, exist_ok=True)
     rrd = out / f"scene_{spec.index}.rrd"
-    record(res, rrd)
+    tmp = out / f".scene_{spec.index}.rrd.tmp"
+    record(res, tmp)
+    os.replace(tmp, rrd)  # like `run`: a reader never sees half a recording
     write_json(out / f"scene_{spec.index}.json", res.metrics)
     print(summary(res.metrics))
     print(f"  wrote            {out / f'scene_{spec.index}.json'}, {rrd}")

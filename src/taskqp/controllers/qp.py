@@ -69,6 +69,7 @@ class QPController:
         self.slack_weight = slack_weight
         self.relax = relax
         self._no_eq, self._no_b = np.zeros((0, 0)), np.zeros(0)
+        self._below: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
         self._eye = np.zeros((0, 0))  # eps * I, made once for the robot's nv
         self.last_ok = True
         self.last_degraded = False
@@ -188,7 +189,9 @@ class QPController:
         """
         k, r = Z.shape[1], self.relax
         AZ = A @ Z
-        H = AZ.T @ AZ + self.eps * np.eye(k)
+        eye_k, free = self._below.get(k) or self._below.setdefault(
+            k, (self.eps * np.eye(k), np.full(k, np.inf)))  # made once per null-space size
+        H = AZ.T @ AZ + eye_k
         g = -AZ.T @ (b - A @ qdot)
         C = np.vstack([G @ Z, Z, -Z])  # constraint rows, then the box as rows
         u = np.concatenate([h - G @ qdot, ub - qdot, qdot - lb])
@@ -197,7 +200,6 @@ class QPController:
         norm = np.sqrt(np.einsum("ij,ij->i", C, C))
         keep = norm > 1e-9
         C, u = C[keep] / norm[keep, None], u[keep] / norm[keep] + r
-        free = np.full(k, np.inf)
         # z lives in this cycle's basis Z: last cycle's z is no start for it
         z, ok = self._solve(H, g, np.zeros((0, k)), self._no_b, C, u, -free, free, warm=False)
         return qdot + Z @ z, ok
