@@ -16,6 +16,7 @@ import sys
 import time
 from pathlib import Path
 
+import daqp
 import numpy as np
 import pinocchio as pin
 import proxsuite
@@ -27,7 +28,7 @@ from . import pink_case
 from .timing import run_instrumented, stats_us
 
 STACKS = [("traditional_eq14", None), ("paper_eq25", None), ("paper_eq25_ee", None),
-          ("qp", "proxqp"), ("qp", "osqp"), ("qp", "daqp")]
+          ("qp", "daqp"), ("qp", "proxqp"), ("qp", "qpsolvers:daqp"), ("qp", "osqp")]
 
 
 def log(msg: str) -> None:
@@ -59,55 +60,65 @@ def case_stacks(sc: taskqp.Scenario, reps: int) -> list[dict]:
 
 def case_floor(sc: taskqp.Scenario, reps: int) -> dict:
     """Pinocchio FK + the Jacobians of the same points (one getJointJacobian per capsule joint
-    and the end-effector frame) + one persistent, warm-started proxsuite dense solve of the
-    default stack's level-1 problem, replayed on that stack's own states."""
+    and the end-effector frame) + one solve of the default stack's level-1 problem, replayed
+    on that stack's own states: the issue's floor with a persistent, warm-started proxsuite
+    dense QP, and the same with one DAQP call (the default stack's solver)."""
     robot = sc.robot
-    from taskqp.controllers import backends
+    from taskqp.controllers import qp as qp_module
 
     captured: list[tuple] = []
-    orig = backends.ProxqpBackend.solve
+    orig = qp_module.QPController._solve_first
 
-    def capture(self, H, g, A, b, C, u, lb, ub, warm=True):  # type: ignore[no-untyped-def]
-        if warm and H.shape[0] == robot.nv:  # level 1 (lower levels are cold, in z)
-            captured.append((H.copy(), g.copy(), C.copy(), u.copy(), lb.copy(), ub.copy()))
-        return orig(self, H, g, A, b, C, u, lb, ub, warm)
+    def capture(self, H, g, G, h, lb, ub):  # type: ignore[no-untyped-def]
+        captured.append((H.copy(), g.copy(), G.copy(), h.copy(), lb.copy(), ub.copy()))
+        return orig(self, H, g, G, h, lb, ub)
 
-    backends.ProxqpBackend.solve = capture
+    qp_module.QPController._solve_first = capture
     try:
         b = run_instrumented(sc, taskqp.load_stack("qp", sc), keep_states=True)
     finally:
-        backends.ProxqpBackend.solve = orig
+        qp_module.QPController._solve_first = orig
     joints = sorted({c.joint for c in robot.capsules} - {0})
     fid = robot.model.getFrameId(robot.ee_frame)
     model, data = robot.model, robot.data
     LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
     n_in = max(len(c[3]) for c in captured)
-    times = []
+    padded = [(H, g, *_pad(C, u, n_in, robot.nv), lb, ub) for H, g, C, u, lb, ub in captured]
+    lo = np.full(n_in, -1e20)
     clock = time.perf_counter
-    for _ in range(reps):
+
+    def kinematics(q: np.ndarray) -> None:
+        pin.computeJointJacobians(model, data, q)
+        for j in joints:
+            pin.getJointJacobian(model, data, j, LWA)
+        pin.updateFramePlacement(model, data, fid)
+        pin.getFrameJacobian(model, data, fid, LWA)
+
+    prox_t, daqp_t = [], []
+    sense = np.zeros(robot.nv + n_in, dtype=np.int32)
+    for _ in range(reps):  # the two floors interleaved, repetition by repetition
         qp = proxsuite.proxqp.dense.QP(robot.nv, 0, n_in, True)
         qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
         qp.settings.eps_abs = 1e-9
-        H, g, C, u, lb, ub = captured[0]
-        Cp, up = _pad(C, u, n_in, robot.nv)
-        qp.init(H=H, g=g, A=None, b=None, C=Cp, l=np.full(n_in, -1e20), u=up,
-                l_box=np.clip(lb, -1e20, 1e20), u_box=np.clip(ub, -1e20, 1e20))
-        padded = [(H, g, *_pad(C, u, n_in, robot.nv), np.clip(lb, -1e20, 1e20), np.clip(ub, -1e20, 1e20))
-                  for H, g, C, u, lb, ub in captured]
-        lo = np.full(n_in, -1e20)
+        H, g, Cp, up, lbk, ubk = padded[0]
+        qp.init(H=H, g=g, A=None, b=None, C=Cp, l=lo, u=up, l_box=lbk, u_box=ubk)
         t = np.zeros(len(padded))
         for k, ((q, _), (H, g, Cp, up, lbk, ubk)) in enumerate(zip(b.states, padded)):
             t0 = clock()
-            pin.computeJointJacobians(model, data, q)
-            for j in joints:
-                pin.getJointJacobian(model, data, j, LWA)
-            pin.updateFramePlacement(model, data, fid)
-            pin.getFrameJacobian(model, data, fid, LWA)
+            kinematics(q)
             qp.update(H=H, g=g, C=Cp, l=lo, u=up, l_box=lbk, u_box=ubk)
             qp.solve()
             t[k] = clock() - t0
-        times.append(t)
-    return {"cycle_us": stats_us(np.concatenate(times)), "inequality_rows": n_in,
+        prox_t.append(t)
+        t = np.zeros(len(padded))
+        for k, ((q, _), (H, g, Cp, up, lbk, ubk)) in enumerate(zip(b.states, padded)):
+            t0 = clock()
+            kinematics(q)
+            daqp.solve(H, g, Cp, np.concatenate([ubk, up]), np.concatenate([lbk, lo]), sense)
+            t[k] = clock() - t0
+        daqp_t.append(t)
+    return {"cycle_us": stats_us(np.concatenate(prox_t)),
+            "daqp_cycle_us": stats_us(np.concatenate(daqp_t)), "inequality_rows": n_in,
             "jacobians": len(joints) + 1}
 
 
@@ -194,7 +205,9 @@ def markdown(res: dict) -> str:
     f = res["floor"]
     out += ["", f"Floor (Pinocchio FK + {f['jacobians']} Jacobians + one warm-started proxsuite "
             f"dense solve, {f['inequality_rows']} inequality rows): median "
-            f"{f['cycle_us']['median']:.1f} us, p99 {f['cycle_us']['p99']:.1f} us.", ""]
+            f"{f['cycle_us']['median']:.1f} us, p99 {f['cycle_us']['p99']:.1f} us. "
+            f"The same with one DAQP call instead: median {f['daqp_cycle_us']['median']:.1f} us, "
+            f"p99 {f['daqp_cycle_us']['p99']:.1f} us.", ""]
     out += ["| obstacles | cycle median [us] | p99 [us] | x paper scene (3, same run) |",
             "|---|---|---|---|"]
     for r in sorted(res["scaling"], key=lambda r: r["obstacles"]):
@@ -202,19 +215,21 @@ def markdown(res: dict) -> str:
                    f"{r['cycle_us']['p99']:.1f} | {r['ratio_to_paper_scene']:.2f} |")
     if "pink" in res:
         pk = res["pink"]
-        b = pk["pink_barrier"]
         out += ["", f"Pink {pk['pink_version']} side by side (same robot, capsules, spheres, "
                 "reference, dt; benchmarks/pink_case.py says what differs):", "",
-                "| controller | cycle median [us] | p99 [us] | notes |", "|---|---|---|---|",
-                f"| Pink, SelfCollisionBarrier on {b['pairs']} capsule-sphere pairs | "
-                f"{b['cycle_us_median']:.1f} | {b['p99_us']:.1f} | {b['failed_cycles']} cycles "
-                f"raised NoSolutionFound (counted, then v = 0); max error "
-                f"{1e3 * b['max_error_m']:.1f} mm; min distance "
-                f"{1e3 * b['min_distance_m']:.1f} mm |",
-                f"| Pink, no barrier | {pk['pink_no_barrier']['cycle_us_median']:.1f} | | |",
-                f"| taskqp default QP | {pk['taskqp_qp']['cycle_us_median']:.1f} | "
-                f"{pk['taskqp_qp']['p99_us']:.1f} | x Pink with barrier: "
-                f"{pk['ratio_taskqp_to_pink']:.2f} |"]
+                "| controller | cycle median [us] | p99 [us] | notes |", "|---|---|---|---|"]
+        for solver, b in pk["pink_barrier_by_solver"].items():
+            out.append(
+                f"| Pink ({solver} via qpsolvers), SelfCollisionBarrier on {b['pairs']} "
+                f"capsule-sphere pairs | {b['cycle_us_median']:.1f} | {b['p99_us']:.1f} | "
+                f"{b['failed_cycles']} cycles raised NoSolutionFound (counted, then v = 0); "
+                f"max error {1e3 * b['max_error_m']:.1f} mm; min distance "
+                f"{1e3 * b['min_distance_m']:.1f} mm |")
+        out += [f"| Pink (daqp), no barrier | {pk['pink_no_barrier']['cycle_us_median']:.1f} "
+                "| | |",
+                f"| taskqp default QP (daqp) | {pk['taskqp_qp']['cycle_us_median']:.1f} | "
+                f"{pk['taskqp_qp']['p99_us']:.1f} | x the faster Pink with barrier "
+                f"({pk['pink_barrier']['solver']}): {pk['ratio_taskqp_to_pink']:.2f} |"]
     rc = res["recording"]
     out += ["", f"Recording: {rc['without_s']:.3f} s without, {rc['with_s']:.3f} s with "
             f"(+{100 * rc['overhead']:.1f} %, {rc['per_cycle_us']:.1f} us a cycle)."]

@@ -2,7 +2,9 @@
 
 What is the same: the robot (taskqp's iiwa14 URDF, loaded by Pinocchio for both), the link
 capsules (the same four segments and radii, as coal capsules for Pink), the three spheres, the
-reference (the paper's circle), dt, and proxsuite as the QP solver (Pink through qpsolvers).
+reference (the paper's circle), dt, and the QP solver: taskqp's default calls DAQP directly,
+Pink runs once with DAQP and once with proxsuite through qpsolvers (its only way to a solver),
+and taskqp is compared with the faster of the two.
 What is not: Pink weighs one frame-position task (it has no strict priorities and no
 feed-forward velocity), its barrier is Pink's SelfCollisionBarrier on coal capsule-sphere
 distances (d_min = 0) instead of the pseudo-distance, and its limits are Pink's defaults
@@ -60,7 +62,8 @@ def _collision_model(sc: taskqp.Scenario) -> tuple[pin.GeometryModel, int]:
     return geom, len(links) * len(obs)
 
 
-def run_pink(sc: taskqp.Scenario, with_barrier: bool = True) -> dict[str, Any]:
+def run_pink(sc: taskqp.Scenario, with_barrier: bool = True, solver: str = "daqp"
+             ) -> dict[str, Any]:
     """One whole run of Pink on the scenario: cycle times, and what the run did."""
     import pink
     from pink.barriers import SelfCollisionBarrier
@@ -91,7 +94,7 @@ def run_pink(sc: taskqp.Scenario, with_barrier: bool = True) -> dict[str, Any]:
         target.translation = x_d
         task.set_target(target)
         try:
-            v = pink.solve_ik(conf, [task], dt, solver="proxqp", barriers=barriers,
+            v = pink.solve_ik(conf, [task], dt, solver=solver, barriers=barriers,
                               safety_break=False)
         except NoSolutionFound:  # Pink raises; a controller must not: stand still
             v = np.zeros(model.nv)
@@ -121,26 +124,34 @@ def case_pink(sc: taskqp.Scenario, reps: int) -> dict[str, Any]:
 
 
 def _case_pink(sc: taskqp.Scenario, reps: int, version: str) -> dict[str, Any]:
-    pk: list[dict[str, Any]] = []
+    solvers = ("daqp", "proxqp")
+    pk: dict[str, list[dict[str, Any]]] = {s: [] for s in solvers}
     pk0: list[dict[str, Any]] = []
     tq: list[np.ndarray] = []
     run_pink(sc)  # warm-up
     for _ in range(reps):
-        pk.append(run_pink(sc, True))
+        for s in solvers:
+            pk[s].append(run_pink(sc, True, s))
         pk0.append(run_pink(sc, False))
         tq.append(run_instrumented(sc, taskqp.load_stack("qp", sc)).total)
 
     def merged(rs: list[dict[str, Any]]) -> float:
         return float(np.median([r["cycle_us"]["median"] for r in rs]))
 
+    def barrier_row(rs: list[dict[str, Any]]) -> dict[str, Any]:
+        return {"cycle_us_median": merged(rs),
+                "p99_us": float(np.median([r["cycle_us"]["p99"] for r in rs])),
+                "max_error_m": rs[-1]["max_error_m"], "min_distance_m": rs[-1]["min_distance_m"],
+                "pairs": rs[-1]["pairs"], "failed_cycles": rs[-1]["failed_cycles"]}
+
     t = np.concatenate(tq)
+    rows = {s: barrier_row(pk[s]) for s in solvers}
+    best = min(solvers, key=lambda s: rows[s]["cycle_us_median"])
     out = {
         "pink_version": version,
-        "pink_barrier": {"cycle_us_median": merged(pk), "p99_us": float(np.median(
-            [r["cycle_us"]["p99"] for r in pk])), "max_error_m": pk[-1]["max_error_m"],
-            "min_distance_m": pk[-1]["min_distance_m"], "pairs": pk[-1]["pairs"],
-            "failed_cycles": pk[-1]["failed_cycles"]},
-        "pink_no_barrier": {"cycle_us_median": merged(pk0)},
+        "pink_barrier": rows[best] | {"solver": best},
+        "pink_barrier_by_solver": rows,
+        "pink_no_barrier": {"cycle_us_median": merged(pk0), "solver": "daqp"},
         "taskqp_qp": {"cycle_us_median": float(np.median(t)) * 1e6,
                       "p99_us": float(np.percentile(t, 99)) * 1e6},
     }

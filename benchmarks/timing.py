@@ -38,22 +38,39 @@ class TimedTask(Task):
 
 
 class TimedConstraint(Constraint):
+    """A constraint's box() and rows() with a clock around them; it overrides only what the
+    inner constraint overrides (:func:`timed_constraint`), so that the controller calls
+    exactly what it calls on the bare constraint."""
+
     def __init__(self, inner: Constraint, acc: Clock) -> None:
         self.inner, self.acc = inner, acc
 
     def max_rows(self, frame: Frame) -> int:
         return self.inner.max_rows(frame)
 
-    def rows(self, frame: Frame):  # type: ignore[no-untyped-def]
-        t0 = clock()
-        out = self.inner.rows(frame)
-        self.acc.elapsed += clock() - t0
-        return out
 
-    def box(self, frame: Frame, lb: NDArray[np.float64], ub: NDArray[np.float64]) -> None:
-        t0 = clock()
-        self.inner.box(frame, lb, ub)
-        self.acc.elapsed += clock() - t0
+def _timed_rows(self: TimedConstraint, frame: Frame):  # type: ignore[no-untyped-def]
+    t0 = clock()
+    out = self.inner.rows(frame)
+    self.acc.elapsed += clock() - t0
+    return out
+
+
+def _timed_box(self: TimedConstraint, frame: Frame, lb: NDArray[np.float64],
+               ub: NDArray[np.float64]) -> None:
+    t0 = clock()
+    self.inner.box(frame, lb, ub)
+    self.acc.elapsed += clock() - t0
+
+
+def timed_constraint(inner: Constraint, acc: Clock) -> TimedConstraint:
+    ns = {}
+    if type(inner).box is not Constraint.box:
+        ns["box"] = _timed_box
+    if type(inner).rows is not Constraint.rows:
+        ns["rows"] = _timed_rows
+    cls = type(f"Timed{type(inner).__name__}", (TimedConstraint,), ns)
+    return cls(inner, acc)
 
 
 @dataclass
@@ -75,7 +92,7 @@ def instrumented_controller(stack: taskqp.Stack, acc: Clock):  # type: ignore[no
     levels = [[TimedTask(t, acc) for t in lv] for lv in stack.levels]
     if stack.mode == "projection":
         return ProjectionController(levels, stack.damping, stack.compensation)
-    cons = [TimedConstraint(c, acc) for c in stack.constraints]
+    cons = [timed_constraint(c, acc) for c in stack.constraints]
     return QPController(levels, cons, make_backend(stack.solver, stack.tolerance),
                         stack.regularization)
 

@@ -19,7 +19,7 @@ def stack(scenario):
     )
     return Stack(
         mode="qp",
-        solver="proxqp",
+        solver="daqp",  # or "proxqp", "osqp", ... (docs/benchmarks.md compares them)
         levels=[
             [tracking, Damping(weight=1e-3)],
             [Posture(target="initial", gain=1.0)],

@@ -17,14 +17,14 @@ def test_quick_benchmark_writes_every_case(tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     res = json.loads((tmp_path / "bench.json").read_text())
     assert res["quick"] is True
-    assert {row["stack"] for row in res["stacks"]} >= {"traditional_eq14", "qp (proxqp)",
-                                                        "qp (osqp)"}
+    assert {row["stack"] for row in res["stacks"]} >= {"traditional_eq14", "qp (daqp)",
+                                                        "qp (proxqp)", "qp (osqp)"}
     for row in res["stacks"]:
         parts = sum(row[f"{k}_us"]["median"] for k in ("kinematics", "distances", "assembly",
                                                        "solve"))
         assert row["cycle_us"]["median"] > 0 and parts > 0
-    assert res["floor"]["cycle_us"]["median"] > 0
+    assert res["floor"]["cycle_us"]["median"] > 0 and res["floor"]["daqp_cycle_us"]["median"] > 0
     assert [row["obstacles"] for row in res["scaling"]] == [1, 10, 100, 3]
     assert res["recording"]["with_s"] > 0 and res["recording"]["without_s"] > 0
-    assert "| qp (proxqp) |" in (tmp_path / "bench.md").read_text()
+    assert "| qp (daqp) |" in (tmp_path / "bench.md").read_text()
     assert not list(tmp_path.glob("*.rrd"))  # the recordings it made are cleaned up

@@ -46,7 +46,7 @@ def _parser() -> argparse.ArgumentParser:
                      help=f"scenario name or file (default {DEFAULT_SCENARIO})")
     run.add_argument("--tasks", default=DEFAULT_TASKS,
                      help=f"task stack name or file (default {DEFAULT_TASKS})")
-    run.add_argument("--solver", help="QP solver: proxqp (default), osqp, daqp, ...")
+    run.add_argument("--solver", help="QP solver: daqp (default), proxqp, osqp, ...")
     run.add_argument("--dt", type=_positive("--dt"), help="control period [s]")
     run.add_argument("--duration", type=_positive("--duration"), help="run length [s]")
     run.add_argument("--out", default="out", help="output folder (default out/)")

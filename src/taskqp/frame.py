@@ -53,15 +53,18 @@ class Frame:
         self.n_links, self.n_obstacles = L, len(self.obstacles)
         joints = [c.joint for c in robot.capsules] * 2 + [robot.ee_joint]
         local = [c.a for c in robot.capsules] + [c.b for c in robot.capsules] + [robot.ee_local]
+        P = len(joints)
         self._ujoints = sorted(set(joints))
         self._pj = np.array([self._ujoints.index(j) for j in joints])
-        self._local = np.array(local, dtype=float)  # (P, 3)
+        self._local = np.hstack([np.array(local, dtype=float), np.ones((P, 1))])  # (P, 4)
         self._mask = robot.support[joints][:, None, :].astype(float)  # (P, 1, nv)
-        self._Jp = np.zeros((len(joints), 3, robot.nv))
-        nj = len(self._ujoints)
-        self._R = np.zeros((nj, 3, 3))
-        self._R[:] = np.eye(3)
-        self._t = np.zeros((nj, 3))
+        # p @ _cross, reshaped (P, 3, 3), is -[p]x: (-[p]x) w = w x p for every point p
+        cross = np.zeros((3, 3, 3))
+        cross[2, 0, 1], cross[1, 0, 2] = 1.0, -1.0
+        cross[2, 1, 0], cross[0, 1, 2] = -1.0, 1.0
+        cross[1, 2, 0], cross[0, 2, 1] = 1.0, -1.0
+        self._cross = cross.reshape(3, 9)
+        self._world = pin.SE3.Identity().homogeneous  # joint 0 (the universe)
         self.q = np.zeros(robot.nq)
         self.q0: NDArray[np.float64] | None = None  # the first configuration seen
         self.t = 0.0
@@ -84,24 +87,14 @@ class Frame:
             self.q0 = np.array(q, dtype=float)
         pin.computeJointJacobians(robot.model, data, q)  # FK + world Jacobian, once
         oMi = data.oMi
-        for k, j in enumerate(self._ujoints):
-            if j > 0:
-                m = oMi[j]
-                self._R[k] = m.rotation
-                self._t[k] = m.translation
-        pts = np.einsum("pij,pj->pi", self._R[self._pj], self._local) + self._t[self._pj]
-        J6 = data.J
-        Jv, Jw = J6[:3], J6[3:]  # (3, nv): v_O and w of every joint column, world frame
+        M = np.array([oMi[j].homogeneous if j else self._world for j in self._ujoints])
+        pts = np.einsum("pij,pj->pi", M[self._pj, :3], self._local)  # (P, 3) world points
+        J6 = data.J  # (6, nv): v_O and w of every joint column, world frame
         # v_p = v_O + w x p for every joint column, masked to the joints that move the point
-        px, py, pz = pts[:, 0:1], pts[:, 1:2], pts[:, 2:3]
-        Jp = self._Jp
-        Jp[:, 0] = Jv[0] + Jw[1] * pz - Jw[2] * py
-        Jp[:, 1] = Jv[1] + Jw[2] * px - Jw[0] * pz
-        Jp[:, 2] = Jv[2] + Jw[0] * py - Jw[1] * px
-        Jp *= self._mask  # (P, 3, nv)
+        skew = (pts @ self._cross).reshape(-1, 3, 3)  # (P, 3, 3): -[p]x
+        Jp = (J6[:3] + skew @ J6[3:]) * self._mask  # (P, 3, nv), new each cycle
+        self.points, self.J_points = pts, Jp
         L = self.n_links
-        self.points, self.J_points = pts, Jp.copy()
-        Jp = self.J_points
         self.a, self.b, self.x_ee = pts[:L], pts[L : 2 * L], pts[2 * L]
         self.J_a, self.J_b, self.J_ee = Jp[:L], Jp[L : 2 * L], Jp[2 * L]
         self.x_d, self.xd_dot = self.reference(t)

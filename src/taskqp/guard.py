@@ -20,6 +20,7 @@ projection modes, which cannot enforce inequalities.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -57,46 +58,53 @@ class OutputGuard:
                                   "positive accelerations [rad/s^2] or None")
 
     def _constants(self, frame: Frame) -> tuple[Any, ...]:
-        """What depends only on the robot and dt, computed once per (robot, dt)."""
+        """What depends only on the robot and dt, computed once per (robot, dt). Both sides
+        are handled at once as (2, nv) arrays: row 0 the upper side, row 1 the lower side
+        with its sign flipped, so that one formula serves both."""
         key = (id(frame.robot), frame.dt)
         if self._key != key:
             r, dt = frame.robot, frame.dt
+            lim = np.stack([r.q_upper, r.q_lower])  # (2, nv)
+            sign = np.array([[1.0], [-1.0]])  # (2, 1)
             a = None if self.a_max is None else np.broadcast_to(
                 np.asarray(self.a_max, dtype=float), (r.nv,)).copy()
-            self._const = (self.velocity_scale * r.v_max, r.q_upper, r.q_lower, a,
-                           None if a is None else a * dt, None if a is None else (a * dt) ** 2)
+            self._const = (self.velocity_scale * r.v_max, lim, sign, 1.0 / dt,
+                           None if a is None else 2.0 * a, None if a is None else a * dt,
+                           None if a is None else (a * dt) ** 2)
             self._key = key
         return self._const
 
     def bounds(self, frame: Frame) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """(lb, ub) (nv,) [rad/s]: the admissible commands of this cycle."""
-        v, q_hi, q_lo, a, adt, adt2 = self._constants(frame)
-        q, dt = frame.q, frame.dt
-        up = np.maximum(q_hi - q, 0.0)  # room to each limit [rad]; 0 at or beyond it
-        down = np.maximum(q - q_lo, 0.0)
+        v, lim, sign, inv_dt, two_a, adt, adt2 = self._constants(frame)
+        # room to the upper limit and to the lower one [rad], 0 at or beyond it: (2, nv)
+        room = sign * (lim - frame.q)
+        np.maximum(room, 0.0, out=room)
         # inside after one step; a joint already beyond a limit may stay, not go farther
-        hi = np.minimum(v, up / dt)
-        lo = np.maximum(-v, -down / dt)
-        if a is not None:
-            # fastest speed from which a_max still stops the joint at the limit, one step late
-            hi = np.minimum(hi, np.sqrt(adt2 + 2.0 * a * up) - adt)
-            lo = np.maximum(lo, adt - np.sqrt(adt2 + 2.0 * a * down))
-            prev = frame.qdot_prev
-            alo, ahi = prev - adt, prev + adt
-            # intersect with the acceleration box; where they miss, the nearest safe point
-            lo2, hi2 = np.maximum(lo, alo), np.minimum(hi, ahi)
-            miss = lo2 > hi2
-            near = np.clip(np.where(ahi < lo, lo, hi), lo, hi)
-            lo = np.where(miss, near, lo2)
-            hi = np.where(miss, near, hi2)
-        return lo, np.maximum(lo, hi)
+        spd = np.minimum(v, room * inv_dt)  # row 0: ub, row 1: -lb
+        if two_a is None:
+            return -spd[1], spd[0]
+        # fastest speed from which a_max still stops the joint at the limit, one step late
+        np.minimum(spd, np.sqrt(adt2 + two_a * room) - adt, out=spd)
+        # intersect with the acceleration box prev -+ a_max dt (same signed rows)
+        box = np.minimum(spd, sign * frame.qdot_prev + adt)
+        miss = box[0] + box[1] < 0.0  # the two boxes do not meet
+        if not miss.any():
+            return -box[1], box[0]
+        # where they miss, the point of the position/speed box nearest to the other
+        lo, hi = -spd[1], spd[0]
+        near = np.clip(np.where(frame.qdot_prev + adt < lo, lo, hi), lo, hi)
+        lo2, hi2 = np.where(miss, near, -box[1]), np.where(miss, near, box[0])
+        return lo2, np.maximum(lo2, hi2)
 
     def apply(self, frame: Frame, qdot: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
         """(the guarded command (nv,) [rad/s], the size of the correction [rad/s])."""
         lo, hi = self.bounds(frame)
-        safe = np.where(np.isfinite(qdot), qdot, 0.0)
-        out = np.minimum(np.maximum(safe, lo), hi)
-        if not np.all(np.isfinite(qdot)):
-            return out, float("inf")
+        out = np.minimum(np.maximum(qdot, lo), hi)
         d = out - qdot
-        return out, float(np.sqrt(d @ d))
+        c = float(d @ d)
+        if math.isfinite(c):
+            return out, math.sqrt(c)
+        # NaN or inf in the command: those joints go to the admissible value nearest zero
+        safe = np.where(np.isfinite(qdot), qdot, 0.0)
+        return np.minimum(np.maximum(safe, lo), hi), float("inf")

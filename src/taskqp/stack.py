@@ -23,8 +23,9 @@ class Stack:
         levels: priority levels, highest first; each a list of tasks weighted inside it.
         constraints: hard constraints (QP mode only).
         mode: ``"qp"`` (prioritised QP) or ``"projection"`` (exact null-space projection).
-        solver: QP solver name: ``"proxqp"`` (persistent, warm-started; default) or any
-            solver qpsolvers has installed (``"osqp"``, ``"daqp"``, ...).
+        solver: QP solver name: ``"daqp"`` (DAQP called directly; default), ``"proxqp"``
+            (persistent, warm-started proxsuite) or any solver qpsolvers has installed
+            (``"osqp"``, ``"qpsolvers:daqp"``, ...).
         name: label in metrics and plots (default: the stack file's name).
         damping: projection mode: damping of the pseudo-inverse below the first level [m/s
             for the avoidance rows]; J0 N loses rank as the closest point nears the end
@@ -40,7 +41,7 @@ class Stack:
     levels: list[list[Task]]
     constraints: list[Constraint] = field(default_factory=list)
     mode: Literal["qp", "projection"] = "qp"
-    solver: str = "proxqp"
+    solver: str = "daqp"
     name: str = ""
     damping: float = 0.05
     compensation: Literal["recursive", "feedforward"] = "recursive"

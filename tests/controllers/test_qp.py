@@ -11,7 +11,7 @@ from taskqp.tasks import ConstantGain, Damping, LinkAvoidance, Posture, Tracking
 
 from ..conftest import well_conditioned_frames
 
-SOLVERS = ["proxqp", "qpsolvers:proxqp", "osqp", "daqp"]
+SOLVERS = ["daqp", "proxqp", "qpsolvers:proxqp", "qpsolvers:daqp", "osqp"]
 
 
 def _frames(paper, n=6):

@@ -4,24 +4,35 @@ Every back-end solves
 
     min 1/2 x^T H x + g^T x   s.t.  A x = b,  C x <= u,  lb <= x <= ub
 
-and returns (x, ok). ``"proxqp"`` keeps one proxsuite dense QP per problem shape, updated in
-place and warm-started from its previous solution; any other name goes through
+and returns (x, ok); lb, ub and u are finite (+-BIG for "no bound"). ``"daqp"`` (the default)
+calls DAQP's dual active-set solver directly, with the box as DAQP's simple bounds;
+``"proxqp"`` keeps one proxsuite dense QP per problem shape, updated in place and warm-started
+from its previous solution; ``"qpsolvers:NAME"`` and any other name go through
 ``qpsolvers.solve_qp`` (which sets the solver up on every call).
+
+Why DAQP by default (docs/benchmarks.md): on the 7-variable problems of a control cycle it is
+2-3x faster than a warm-started proxsuite solve at level 1 and about 10x at the cold lower
+levels, and more accurate (an active-set method ends on the exact optimum of its active set;
+proxsuite's ALM stops at its tolerance, and on a few lower-level problems short of the
+optimum).
 """
 
 from __future__ import annotations
 
+import math
 import warnings
 from typing import Protocol
 
 import numpy as np
+import daqp
 import proxsuite
 import qpsolvers
 from numpy.typing import NDArray
 
 from ..errors import SolverNotFound
 
-_INF = 1e20
+BIG = 1e20  #: "no bound": the bounds the controller passes are finite, inf becomes +-BIG
+_INF = BIG
 
 # qpsolvers converts dense matrices for sparse solvers (osqp) and says so on every call; the
 # problems here are 7-dimensional and dense by nature, so the note is noise for our users.
@@ -91,10 +102,8 @@ class ProxqpBackend:
         bad start, so those keep their own, cold-started solver objects."""
         n, n_eq, n_in = H.shape[0], A.shape[0], C.shape[0]
         key = (n, n_eq, n_in, warm)
-        lb = np.clip(lb, -_INF, _INF)
-        ub = np.clip(ub, -_INF, _INF)
         Ap, bp = (A, b) if n_eq else (None, None)
-        Cp, lp, up = (C, self._l_in(n_in), np.minimum(u, _INF)) if n_in else (None, None, None)
+        Cp, lp, up = (C, self._l_in(n_in), u) if n_in else (None, None, None)
         qp = self._qps.get(key)
         if qp is None:
             qp = self._new_qp(n, n_eq, n_in, warm=warm)
@@ -103,7 +112,8 @@ class ProxqpBackend:
         else:
             qp.update(H=H, g=g, A=Ap, b=bp, C=Cp, l=lp, u=up, l_box=lb, u_box=ub)
         qp.solve()
-        ok = qp.results.info.status in self._ok and bool(np.all(np.isfinite(qp.results.x)))
+        x = np.array(qp.results.x)
+        ok = qp.results.info.status in self._ok and math.isfinite(float(x.sum()))
         if not ok and warm:
             # warm starts occasionally end in a false infeasibility certificate: retry once
             # from scratch before giving up
@@ -111,8 +121,47 @@ class ProxqpBackend:
             qp.init(H=H, g=g, A=Ap, b=bp, C=Cp, l=lp, u=up, l_box=lb, u_box=ub)
             qp.solve()
             self.retries += 1
-            ok = qp.results.info.status in self._ok and bool(np.all(np.isfinite(qp.results.x)))
-        return np.array(qp.results.x), ok
+            x = np.array(qp.results.x)
+            ok = qp.results.info.status in self._ok and math.isfinite(float(x.sum()))
+        return x, ok
+
+
+class DaqpBackend:
+    """DAQP (Arnstrom, Bemporad, Axehill 2022) through its own Python binding: the box as
+    simple bounds, equalities as rows of sense 5. Nothing to keep between calls: a dual
+    active-set method on a handful of variables starts from the empty active set in a few
+    iterations (warm-starting it from last cycle's active set measured no faster)."""
+
+    name = "daqp"
+    _EQUALITY = 5  # DAQP's sense flag of an equality row
+
+    def __init__(self, eps_abs: float = 1e-9, iter_limit: int = 1000) -> None:
+        self.primal_tol = max(eps_abs, 1e-12)
+        self.iter_limit = iter_limit
+        self._fixed: dict[tuple[int, int, int], tuple[NDArray, NDArray]] = {}
+
+    def _arrays(self, n: int, n_eq: int, n_in: int) -> tuple[NDArray, NDArray]:
+        """(sense (n + n_eq + n_in,), lower bounds of the inequality rows), made once."""
+        key = (n, n_eq, n_in)
+        out = self._fixed.get(key)
+        if out is None:
+            sense = np.zeros(n + n_eq + n_in, dtype=np.int32)
+            sense[n : n + n_eq] = self._EQUALITY
+            out = self._fixed[key] = (sense, np.full(n_in, -BIG))
+        return out
+
+    def solve(self, H, g, A, b, C, u, lb, ub, warm=True):  # type: ignore[no-untyped-def]
+        n, n_eq, n_in = H.shape[0], A.shape[0], C.shape[0]
+        sense, lo_in = self._arrays(n, n_eq, n_in)
+        if n_eq:
+            rows = np.vstack([A, C])
+            bu, bl = np.concatenate([ub, b, u]), np.concatenate([lb, b, lo_in])
+        else:
+            rows, bu, bl = C, np.concatenate([ub, u]), np.concatenate([lb, lo_in])
+        x, _, flag, _ = daqp.solve(H, g, rows, bu, bl, sense, primal_tol=self.primal_tol,
+                                   iter_limit=self.iter_limit)
+        x = np.asarray(x, dtype=float)
+        return x, flag in (1, 2) and math.isfinite(float(x.sum()))  # 1 optimal, 2 soft optimal
 
 
 class QpsolversBackend:
@@ -147,11 +196,14 @@ class QpsolversBackend:
 
 
 def make_backend(name: str, eps_abs: float = 1e-9) -> QPBackend:
-    """``"proxqp"``: persistent proxsuite; ``"qpsolvers:NAME"`` or any other name: qpsolvers."""
+    """``"daqp"``: DAQP directly; ``"proxqp"``: persistent proxsuite; ``"qpsolvers:NAME"`` or
+    any other name: qpsolvers."""
+    if name == "daqp":
+        return DaqpBackend(eps_abs)
     if name == "proxqp":
         return ProxqpBackend(eps_abs)
     return QpsolversBackend(name.removeprefix("qpsolvers:"), eps_abs)
 
 
 def available_solvers() -> list[str]:
-    return sorted(set(qpsolvers.available_solvers) | {"proxqp"})
+    return sorted(set(qpsolvers.available_solvers) | {"daqp", "proxqp"})

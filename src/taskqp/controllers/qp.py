@@ -20,6 +20,7 @@ changing what it preserves.
 
 from __future__ import annotations
 
+import math
 from typing import Sequence
 
 import numpy as np
@@ -28,7 +29,7 @@ from numpy.typing import NDArray
 from ..constraints.base import Constraint
 from ..frame import Frame
 from ..tasks.base import Task
-from .backends import QPBackend
+from .backends import BIG, QPBackend
 from .stacking import stack_level
 
 
@@ -62,35 +63,53 @@ class QPController:
     ) -> None:
         self.levels = [list(lv) for lv in levels]
         self.constraints = list(constraints)
+        # only the constraints that override box() / rows() are called for them each cycle
+        self._boxes = [c for c in self.constraints if type(c).box is not Constraint.box]
+        self._rows = [c for c in self.constraints if type(c).rows is not Constraint.rows]
         self.backend = backend
         self.solver = backend.name
         self.eps = regularization
         self.rank_tol = rank_tol
         self.slack_weight = slack_weight
         self.relax = relax
-        self._no_eq, self._no_b = np.zeros((0, 0)), np.zeros(0)
-        self._below: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
-        self._eye = np.zeros((0, 0))  # eps * I, made once for the robot's nv
+        self._nv = -1  # what the per-robot constants below were made for
+        self._below: dict[int, NDArray[np.float64]] = {}  # eps * I per null-space size
+        self._free = False  # whether last cycle's level 1 met every constraint unconstrained
         self.last_ok = True
         self.last_degraded = False
         self.last_rung = 0
+        self.shortcuts = 0  # levels solved in closed form (see _unconstrained)
+
+    def _setup(self, nv: int) -> None:
+        """Arrays that depend only on nv, made once."""
+        self._nv = nv
+        self._eye = self.eps * np.eye(nv)
+        self._no_eq, self._no_b = np.zeros((0, nv)), np.zeros(0)
+        self._lb0, self._ub0 = np.full(nv, -BIG), np.full(nv, BIG)
 
     def constraint_rows(
         self, frame: Frame
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray]:
+        """(G (m, nv), h (m,), lb (nv,), ub (nv,)) of every constraint; "no bound" is
+        -BIG / +BIG, so that the solvers see finite numbers."""
         nv = frame.robot.nv
-        lb, ub = np.full(nv, -np.inf), np.full(nv, np.inf)
-        Gs, hs = [], []
-        for c in self.constraints:
+        if self._nv != nv:
+            self._setup(nv)
+        lb, ub = self._lb0.copy(), self._ub0.copy()
+        for c in self._boxes:
             c.box(frame, lb, ub)
+        Gs, hs = [], []
+        for c in self._rows:
             G, h = c.rows(frame)
             if G.shape[0]:
                 Gs.append(G)
                 hs.append(h)
-        lb = np.minimum(lb, ub)  # a joint beyond a limit: the box must stay non-empty
-        G = np.vstack(Gs) if Gs else np.zeros((0, nv))
-        h = np.concatenate(hs) if hs else np.zeros(0)
-        return G, h, lb, ub
+        np.minimum(lb, ub, out=lb)  # a joint beyond a limit: the box must stay non-empty
+        if not Gs:
+            return self._no_eq, self._no_b, lb, ub
+        if len(Gs) == 1:
+            return Gs[0], hs[0], lb, ub
+        return np.vstack(Gs), np.concatenate(hs), lb, ub
 
     def solve(self, frame: Frame) -> NDArray[np.float64]:
         """q_dot (nv,) [rad/s]; never raises on numerical trouble (see :attr:`last_rung`).
@@ -103,58 +122,80 @@ class QPController:
         Rungs 1 and 2 count as infeasible cycles; a failed lower level keeps the levels above
         (a degraded cycle).
         """
-        nv = frame.robot.nv
         G, h, lb, ub = self.constraint_rows(frame)
-        if self._eye.shape[0] != nv:
-            self._eye = self.eps * np.eye(nv)
-            self._no_eq = np.zeros((0, nv))
-        eye = self._eye
-        brake = np.clip(np.zeros(nv), lb, ub)
-        if not (np.all(np.isfinite(G)) and np.all(np.isfinite(h))
-                and not np.any(np.isnan(lb)) and not np.any(np.isnan(ub))):
+        if not _finite(G, h, lb, ub):  # NaN or inf from a constraint: brake
             self.last_ok, self.last_degraded, self.last_rung = False, False, 2
+            brake = np.clip(np.zeros(self._nv), lb, ub)
             return np.where(np.isfinite(brake), brake, 0.0)
-        qdot = brake
+        qdot = None
         upper: list[NDArray[np.float64]] = []
-        degraded, first, rung = False, True, 0
+        degraded, rung = False, 0
         for level in self.levels:
-            A, b, _, kept = stack_level(level, frame)
+            A, b, _, kept = stack_level(level, frame, feedforward=False)
             if A.shape[0] == 0:
                 continue
-            if upper:
-                Z = self._nullspace(np.vstack(upper))
+            if qdot is not None:
+                Z = self._nullspace(upper[0] if len(upper) == 1 else np.vstack(upper))
                 if Z.shape[1] == 0:
                     break  # the levels above use every degree of freedom
                 x, level_ok = self._solve_below(A, b, Z, qdot, G, h, lb, ub)
-            else:
-                H, g = A.T @ A + eye, -A.T @ b
-                x, level_ok = self._solve(H, g, self._no_eq, self._no_b, G, h, lb, ub)
-            if not level_ok and first:
-                x, level_ok = self._softened(H, g, G, h, lb, ub)
-                rung = 1 if level_ok else 2
                 if not level_ok:
-                    qdot = brake
+                    degraded = True  # keep the solution of the levels above
                     break
-            elif not level_ok:
-                degraded = True  # keep the solution of the levels above
-                break
-            first = False
+            else:
+                H = A.T @ A
+                H += self._eye
+                g = -(b @ A)
+                x, level_ok = self._solve_first(H, g, G, h, lb, ub)
+                if not level_ok:
+                    x, level_ok = self._softened(H, g, G, h, lb, ub)
+                    if not level_ok:
+                        rung = 2
+                        break
+                    rung = 1
             qdot = x
-            if kept:
-                upper.append(A[:kept])
             if rung:
                 break  # a softened level 1 leaves nothing exact to build on
+            if kept:
+                upper.append(A[:kept] if kept < A.shape[0] else A)
+        if qdot is None or rung == 2:  # nothing to solve, or level 1 failed: brake
+            qdot = np.clip(np.zeros(self._nv), lb, ub)
         self.last_ok, self.last_degraded, self.last_rung = rung == 0, degraded, rung
         return qdot
 
+    def _solve_first(self, H, g, G, h, lb, ub):  # type: ignore[no-untyped-def]
+        """Level 1: in closed form when it met every constraint last cycle and does again,
+        else by the solver (warm-started)."""
+        if self._free:
+            x = self._unconstrained(H, g, G, h, lb, ub, 0.0)
+            if x is not None:
+                return x, True
+        x, ok = self._solve(H, g, self._no_eq, self._no_b, G, h, lb, ub)
+        # try the closed form next cycle only if this cycle's optimum touched nothing
+        self._free = ok and _inside(x, G, h, lb, ub, -self.relax)
+        return x, ok
+
+    def _unconstrained(self, H, g, G, h, lb, ub, relax):  # type: ignore[no-untyped-def]
+        """The minimiser of 1/2 x^T H x + g^T x if it meets G x <= h + relax and the box
+        widened by relax, else None. H is positive definite (eps I), so when the free
+        minimiser is feasible it is the constrained optimum, exactly."""
+        try:
+            x = np.linalg.solve(H, -g)
+        except np.linalg.LinAlgError:
+            return None
+        if not math.isfinite(float(x.sum())) or not _inside(x, G, h, lb, ub, relax):
+            return None
+        self.shortcuts += 1
+        return x
+
     def _solve(self, H, g, Aeq, beq, G, h, lb, ub, warm=True):  # type: ignore[no-untyped-def]
-        if not (np.all(np.isfinite(H)) and np.all(np.isfinite(g)) and np.all(np.isfinite(beq))):
+        if not _finite(H, g, beq):
             return np.zeros(H.shape[0]), False
         try:
             x, ok = self.backend.solve(H, g, Aeq, beq, G, h, lb, ub, warm=warm)
         except Exception:  # a solver that raises is a failed level, never a crashed loop
             return np.zeros(H.shape[0]), False
-        return x, ok and bool(np.all(np.isfinite(x)))
+        return x, ok and math.isfinite(float(x.sum()))
 
     def _softened(self, H, g, G, h, lb, ub):  # type: ignore[no-untyped-def]
         """Level 1 with slack s >= 0 on every inequality row (rung 1)."""
@@ -170,7 +211,7 @@ class QPController:
         gs = np.concatenate([g, np.zeros(m)])
         Gs = np.hstack([G, -np.eye(m)])
         lbs = np.concatenate([lb, np.zeros(m)])
-        ubs = np.concatenate([ub, np.full(m, np.inf)])
+        ubs = np.concatenate([ub, np.full(m, BIG)])
         x, ok = self._solve(Hs, gs, np.zeros((0, n + m)), np.zeros(0), Gs, h, lbs, ubs)
         return x[:n], ok
 
@@ -185,14 +226,25 @@ class QPController:
 
         The levels above hold exactly by construction (no equality rows for the solver), and
         the constraints, widened by ``relax``, leave z = 0 strictly feasible: the level above
-        met them to the solver's tolerance only.
+        met them to the solver's tolerance only. When the level's free minimiser meets the
+        constraints to within ``relax`` it is the answer (no solver call).
         """
         k, r = Z.shape[1], self.relax
         AZ = A @ Z
-        eye_k, free = self._below.get(k) or self._below.setdefault(
-            k, (self.eps * np.eye(k), np.full(k, np.inf)))  # made once per null-space size
-        H = AZ.T @ AZ + eye_k
-        g = -AZ.T @ (b - A @ qdot)
+        eye_k = self._below.get(k)
+        if eye_k is None:
+            eye_k = self._below[k] = self.eps * np.eye(k)  # made once per null-space size
+        H = AZ.T @ AZ
+        H += eye_k
+        g = -((b - A @ qdot) @ AZ)
+        try:
+            z = np.linalg.solve(H, -g)
+            x = qdot + Z @ z
+            if math.isfinite(float(x.sum())) and _inside(x, G, h, lb, ub, r):
+                self.shortcuts += 1
+                return x, True
+        except np.linalg.LinAlgError:
+            pass
         C = np.vstack([G @ Z, Z, -Z])  # constraint rows, then the box as rows
         u = np.concatenate([h - G @ qdot, ub - qdot, qdot - lb])
         # unit rows: the same relax for every row, none that dwarfs the others; rows z cannot
@@ -200,6 +252,20 @@ class QPController:
         norm = np.sqrt(np.einsum("ij,ij->i", C, C))
         keep = norm > 1e-9
         C, u = C[keep] / norm[keep, None], u[keep] / norm[keep] + r
+        free = np.full(k, BIG)
         # z lives in this cycle's basis Z: last cycle's z is no start for it
         z, ok = self._solve(H, g, np.zeros((0, k)), self._no_b, C, u, -free, free, warm=False)
         return qdot + Z @ z, ok
+
+
+def _finite(*arrays: NDArray[np.float64]) -> bool:
+    """No NaN or inf in any of the arrays (one reduction each; finite sums of finite
+    entries, since every entry here is far below 1e300)."""
+    return math.isfinite(sum(float(a.sum()) for a in arrays))
+
+
+def _inside(x, G, h, lb, ub, tol) -> bool:  # type: ignore[no-untyped-def]
+    """G x <= h + tol and lb - tol <= x <= ub + tol."""
+    if G.shape[0] and float((G @ x - h).max()) > tol:
+        return False
+    return float(np.maximum(lb - x, x - ub).max()) <= tol

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Sequence
 
 import numpy as np
@@ -12,11 +13,12 @@ from ..tasks.base import Task
 
 
 def stack_level(
-    level: Sequence[Task], frame: Frame, regularizers: bool = True
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], int]:
+    level: Sequence[Task], frame: Frame, regularizers: bool = True, feedforward: bool = True
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None, int]:
     """(A (k, nv), b (k,), b_ff (k,), k_kept) of a level, each task's rows scaled by
     sqrt(weight). Rows of regularisers come last; the first k_kept rows are those the levels
-    below must preserve. With ``regularizers=False`` regularisers are left out."""
+    below must preserve. With ``regularizers=False`` regularisers are left out; with
+    ``feedforward=False`` b_ff is None (only the projection mode's literal eq. 25 reads it)."""
     As, bs, bffs = [], [], []
     kept = 0
     ordered = [t for t in level if not t.regularizer]
@@ -24,17 +26,22 @@ def stack_level(
         ordered += [t for t in level if t.regularizer]
     for task in ordered:
         term = task.compute(frame)
-        if term.A.shape[0] == 0:
+        k = term.A.shape[0]
+        if k == 0:
             continue
-        w = np.sqrt(task.weight)
-        As.append(w * term.A)
-        bs.append(w * term.b)
-        bffs.append(w * (term.b if term.b_ff is None else term.b_ff))
+        A, b, bff = term.A, term.b, term.b if term.b_ff is None else term.b_ff
+        if task.weight != 1.0:  # most tasks weigh 1: no copy for them
+            w = math.sqrt(task.weight)
+            A, b, bff = w * A, w * b, w * bff
+        As.append(A)
+        bs.append(b)
+        bffs.append(bff)
         if not task.regularizer:
-            kept += term.A.shape[0]
+            kept += k
     if not As:
         nv = frame.robot.nv
-        return np.zeros((0, nv)), np.zeros(0), np.zeros(0), 0
+        return np.zeros((0, nv)), np.zeros(0), np.zeros(0) if feedforward else None, 0
     if len(As) == 1:
-        return As[0], bs[0], bffs[0], kept
-    return np.vstack(As), np.concatenate(bs), np.concatenate(bffs), kept
+        return As[0], bs[0], bffs[0] if feedforward else None, kept
+    return (np.vstack(As), np.concatenate(bs),
+            np.concatenate(bffs) if feedforward else None, kept)

@@ -13,7 +13,8 @@ from ..frame import Frame
 
 @dataclass
 class TaskTerm:
-    """Rows of one task for one cycle.
+    """Rows of one task for one cycle. Read-only for whoever receives them: a task may hand
+    out arrays it keeps (a constant Jacobian) or the frame's own (``frame.J_ee``).
 
     Attributes:
         A: (k, nv) task Jacobian; k may be 0 when the task is inactive this cycle.

@@ -64,6 +64,14 @@ class Damping(Task):
     weight: float = 1.0
     regularizer: bool = True
 
+    def __post_init__(self) -> None:
+        self._term: TaskTerm | None = None
+
     def compute(self, frame: Frame) -> TaskTerm:
         nv = frame.robot.nv
-        return TaskTerm(np.eye(nv), np.zeros(nv))
+        term = self._term
+        if term is None or term.A.shape[1] != nv:  # the same rows every cycle: made once
+            A, b = np.eye(nv), np.zeros(nv)
+            A.flags.writeable = b.flags.writeable = False
+            term = self._term = TaskTerm(A, b)
+        return term
