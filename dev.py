@@ -35,6 +35,9 @@ def _ensure_env() -> None:
           flush=True)
     pip = [str(BIN / "python"), "-m", "pip", "--disable-pip-version-check", "-q"]
     subprocess.run([*pip, "install", "-e", f"{ROOT}[test,bench]"], check=True)
+    print("dev.py: compiling taskqp's per-cycle kernels (once, about half a minute)", flush=True)
+    subprocess.run([str(BIN / "python"), "-c", "from taskqp.jit import main; main()"],
+                   check=True, cwd=ROOT)
     STAMP.write_text(digest)
 
 

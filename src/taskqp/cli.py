@@ -140,6 +140,7 @@ def summary(m: dict[str, Any]) -> str:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from . import load_scenario, load_stack, simulate
+    from .jit import warm_up
     from .recording import Recorder
 
     sc = load_scenario(args.scenario, dt=args.dt, duration=args.duration)
@@ -151,6 +152,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     if not args.no_recording or args.view:
         rec = Recorder(None if args.no_recording else tmp_rrd, sc.name, st.name, live=args.view)
     print(f"taskqp: running {sc.name} with {st.name} ({sc.steps} cycles)", file=sys.stderr)
+    warm_up(sc, st)
     stop = _StopFlag()
     with stop.installed():
         res = simulate(sc, st, on_chunk=rec.chunk if rec else None,
@@ -200,6 +202,7 @@ class _StopFlag:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     from . import load_scenario, load_stack, simulate
+    from .jit import warm_up
     from .plots import compare_figure
 
     sc = load_scenario(args.scenario, dt=args.dt, duration=args.duration)
@@ -209,6 +212,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
         st = load_stack(name, sc)
         st.configure({k: v for k, v in settings.items() if k in st.parameters()})
         print(f"taskqp: running {sc.name} with {st.name}", file=sys.stderr)
+        warm_up(sc, st)
         results.append(simulate(sc, st))
     out = Path(args.out)
     fig = compare_figure(results, out / "compare.png")

@@ -16,6 +16,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from .geometry import Hyperquadric, PairField, PairState
+from .jit import kernel
 from .reference import Reference
 from .robot import RobotModel
 
@@ -53,17 +54,10 @@ class Frame:
         self.n_links, self.n_obstacles = L, len(self.obstacles)
         joints = [c.joint for c in robot.capsules] * 2 + [robot.ee_joint]
         local = [c.a for c in robot.capsules] + [c.b for c in robot.capsules] + [robot.ee_local]
-        P = len(joints)
         self._ujoints = sorted(set(joints))
         self._pj = np.array([self._ujoints.index(j) for j in joints])
-        self._local = np.hstack([np.array(local, dtype=float), np.ones((P, 1))])  # (P, 4)
-        self._mask = robot.support[joints][:, None, :].astype(float)  # (P, 1, nv)
-        # p @ _cross, reshaped (P, 3, 3), is -[p]x: (-[p]x) w = w x p for every point p
-        cross = np.zeros((3, 3, 3))
-        cross[2, 0, 1], cross[1, 0, 2] = 1.0, -1.0
-        cross[2, 1, 0], cross[0, 1, 2] = -1.0, 1.0
-        cross[1, 2, 0], cross[0, 2, 1] = 1.0, -1.0
-        self._cross = cross.reshape(3, 9)
+        self._local = np.array(local, dtype=float)  # (P, 3) in the joint frames
+        self._moves = np.ascontiguousarray(robot.support[joints], dtype=np.bool_)  # (P, nv)
         self._world = pin.SE3.Identity().homogeneous  # joint 0 (the universe)
         self.q = np.zeros(robot.nq)
         self.q0: NDArray[np.float64] | None = None  # the first configuration seen
@@ -88,11 +82,7 @@ class Frame:
         pin.computeJointJacobians(robot.model, data, q)  # FK + world Jacobian, once
         oMi = data.oMi
         M = np.array([oMi[j].homogeneous if j else self._world for j in self._ujoints])
-        pts = np.einsum("pij,pj->pi", M[self._pj, :3], self._local)  # (P, 3) world points
-        J6 = data.J  # (6, nv): v_O and w of every joint column, world frame
-        # v_p = v_O + w x p for every joint column, masked to the joints that move the point
-        skew = (pts @ self._cross).reshape(-1, 3, 3)  # (P, 3, 3): -[p]x
-        Jp = (J6[:3] + skew @ J6[3:]) * self._mask  # (P, 3, nv), new each cycle
+        pts, Jp = _points_and_jacobians(M, self._pj, self._local, data.J, self._moves)
         self.points, self.J_points = pts, Jp
         L = self.n_links
         self.a, self.b, self.x_ee = pts[:L], pts[L : 2 * L], pts[2 * L]
@@ -131,3 +121,25 @@ class Frame:
             S, g = self.field.at_points(self.x_ee[None], self.n_links - 1)
             self._ee_pd = (S[0], g[0])
         return self._ee_pd
+
+
+@kernel
+def _points_and_jacobians(M, pj, local, J6, moves):  # type: ignore[no-untyped-def]
+    """World positions (P, 3) of the points ``local`` (P, 3) fixed in joint frames M[pj]
+    (4 x 4 placements), and their Jacobians (P, 3, nv) from the world Jacobian J6 (6, nv):
+    v_p = v_O + w x p for every joint column that moves the point (``moves`` (P, nv))."""
+    P, nv = local.shape[0], J6.shape[1]
+    pts = np.empty((P, 3))
+    Jp = np.zeros((P, 3, nv))
+    for p in range(P):
+        T = M[pj[p]]
+        for i in range(3):
+            pts[p, i] = T[i, 0] * local[p, 0] + T[i, 1] * local[p, 1] + T[i, 2] * local[p, 2] \
+                + T[i, 3]
+        x, y, z = pts[p, 0], pts[p, 1], pts[p, 2]
+        for n in range(nv):
+            if moves[p, n]:
+                Jp[p, 0, n] = J6[0, n] + J6[4, n] * z - J6[5, n] * y
+                Jp[p, 1, n] = J6[1, n] + J6[5, n] * x - J6[3, n] * z
+                Jp[p, 2, n] = J6[2, n] + J6[3, n] * y - J6[4, n] * x
+    return pts, Jp

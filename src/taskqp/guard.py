@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .errors import ConfigError
 from .frame import Frame
+from .jit import kernel
 
 
 @dataclass
@@ -58,53 +59,75 @@ class OutputGuard:
                                   "positive accelerations [rad/s^2] or None")
 
     def _constants(self, frame: Frame) -> tuple[Any, ...]:
-        """What depends only on the robot and dt, computed once per (robot, dt). Both sides
-        are handled at once as (2, nv) arrays: row 0 the upper side, row 1 the lower side
-        with its sign flipped, so that one formula serves both."""
+        """What depends only on the robot and dt, computed once per (robot, dt)."""
         key = (id(frame.robot), frame.dt)
         if self._key != key:
-            r, dt = frame.robot, frame.dt
-            lim = np.stack([r.q_upper, r.q_lower])  # (2, nv)
-            sign = np.array([[1.0], [-1.0]])  # (2, 1)
-            a = None if self.a_max is None else np.broadcast_to(
+            r = frame.robot
+            a = np.zeros(r.nv) if self.a_max is None else np.broadcast_to(
                 np.asarray(self.a_max, dtype=float), (r.nv,)).copy()
-            self._const = (self.velocity_scale * r.v_max, lim, sign, 1.0 / dt,
-                           None if a is None else 2.0 * a, None if a is None else a * dt,
-                           None if a is None else (a * dt) ** 2)
+            self._const = (np.ascontiguousarray(r.q_upper, dtype=float),
+                           np.ascontiguousarray(r.q_lower, dtype=float),
+                           self.velocity_scale * np.asarray(r.v_max, dtype=float), a,
+                           self.a_max is not None, float(frame.dt))
             self._key = key
         return self._const
 
     def bounds(self, frame: Frame) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """(lb, ub) (nv,) [rad/s]: the admissible commands of this cycle."""
-        v, lim, sign, inv_dt, two_a, adt, adt2 = self._constants(frame)
-        # room to the upper limit and to the lower one [rad], 0 at or beyond it: (2, nv)
-        room = sign * (lim - frame.q)
-        np.maximum(room, 0.0, out=room)
-        # inside after one step; a joint already beyond a limit may stay, not go farther
-        spd = np.minimum(v, room * inv_dt)  # row 0: ub, row 1: -lb
-        if two_a is None:
-            return -spd[1], spd[0]
-        # fastest speed from which a_max still stops the joint at the limit, one step late
-        np.minimum(spd, np.sqrt(adt2 + two_a * room) - adt, out=spd)
-        # intersect with the acceleration box prev -+ a_max dt (same signed rows)
-        box = np.minimum(spd, sign * frame.qdot_prev + adt)
-        miss = box[0] + box[1] < 0.0  # the two boxes do not meet
-        if not miss.any():
-            return -box[1], box[0]
-        # where they miss, the point of the position/speed box nearest to the other
-        lo, hi = -spd[1], spd[0]
-        near = np.clip(np.where(frame.qdot_prev + adt < lo, lo, hi), lo, hi)
-        lo2, hi2 = np.where(miss, near, -box[1]), np.where(miss, near, box[0])
-        return lo2, np.maximum(lo2, hi2)
+        q_hi, q_lo, v, a, has_a, dt = self._constants(frame)
+        lo, hi = np.empty(len(v)), np.empty(len(v))
+        _bounds(np.asarray(frame.q, dtype=float), np.asarray(frame.qdot_prev, dtype=float),
+                q_hi, q_lo, v, a, has_a, dt, lo, hi)
+        return lo, hi
 
     def apply(self, frame: Frame, qdot: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
         """(the guarded command (nv,) [rad/s], the size of the correction [rad/s])."""
-        lo, hi = self.bounds(frame)
-        out = np.minimum(np.maximum(qdot, lo), hi)
-        d = out - qdot
-        c = float(d @ d)
-        if math.isfinite(c):
-            return out, math.sqrt(c)
-        # NaN or inf in the command: those joints go to the admissible value nearest zero
-        safe = np.where(np.isfinite(qdot), qdot, 0.0)
-        return np.minimum(np.maximum(safe, lo), hi), float("inf")
+        q_hi, q_lo, v, a, has_a, dt = self._constants(frame)
+        out = np.empty(len(v))
+        corr = _apply(np.asarray(frame.q, dtype=float), np.asarray(frame.qdot_prev, dtype=float),
+                      np.asarray(qdot, dtype=float), q_hi, q_lo, v, a, has_a, dt, out)
+        return out, corr
+
+
+@kernel
+def _bounds(q, prev, q_hi, q_lo, v, a, has_a, dt, lo, hi):  # type: ignore[no-untyped-def]
+    """The admissible box [lo, hi] (nv,) of this cycle, written in place."""
+    for j in range(q.shape[0]):
+        up = max(q_hi[j] - q[j], 0.0)  # room to each limit [rad]; 0 at or beyond it
+        down = max(q[j] - q_lo[j], 0.0)
+        # inside after one step; a joint already beyond a limit may stay, not go farther
+        h = min(v[j], up / dt)
+        l = max(-v[j], -down / dt)
+        if has_a:
+            adt = a[j] * dt
+            # fastest speed from which a_max still stops the joint at the limit, one step late
+            h = min(h, math.sqrt(adt * adt + 2.0 * a[j] * up) - adt)
+            l = max(l, adt - math.sqrt(adt * adt + 2.0 * a[j] * down))
+            # intersect with the acceleration box; where they miss, the nearest safe point
+            alo, ahi = prev[j] - adt, prev[j] + adt
+            l2, h2 = max(l, alo), min(h, ahi)
+            if l2 > h2:
+                near = l if ahi < l else h
+                l2 = h2 = min(max(near, l), h)
+            l, h = l2, h2
+        lo[j] = l
+        hi[j] = max(l, h)
+
+
+@kernel
+def _apply(q, prev, qdot, q_hi, q_lo, v, a, has_a, dt, out):  # type: ignore[no-untyped-def]
+    """Clip qdot into the box (NaN and inf to the admissible value nearest zero) into out;
+    returns the size of the correction (inf for a non-finite command)."""
+    lo = np.empty(q.shape[0])
+    hi = np.empty(q.shape[0])
+    _bounds(q, prev, q_hi, q_lo, v, a, has_a, dt, lo, hi)
+    finite = True
+    d2 = 0.0
+    for j in range(q.shape[0]):
+        x = qdot[j]
+        if not math.isfinite(x):
+            finite = False
+            x = 0.0
+        out[j] = min(max(x, lo[j]), hi[j])
+        d2 += (out[j] - x) ** 2
+    return math.sqrt(d2) if finite else math.inf

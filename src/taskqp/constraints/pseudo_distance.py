@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from ..errors import ConfigError
 from ..frame import Frame
+from ..jit import kernel
 from .base import Constraint
 
 
@@ -52,19 +53,46 @@ class PseudoDistance(Constraint):
         return min(self.max_pairs, frame.n_links * frame.n_obstacles)
 
     def rows(self, frame: Frame) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        S = frame.pairs.S
-        links, obs = np.nonzero(S < self.activation)
-        if len(links) > self.max_pairs:
-            keep = np.argpartition(S[links, obs], self.max_pairs - 1)[: self.max_pairs]
-            links, obs = links[keep], obs[keep]
-        if len(links) == 0:
-            return np.zeros((0, frame.robot.nv)), np.zeros(0)
+        pairs = frame.pairs
         gamma = min(1.0, self.gain * frame.dt)
-        G = -frame.pair_gradient_rows(links, obs)  # -dS/dq
-        h = gamma / frame.dt * (S[links, obs] - self.bound)  # eq. 11 as a barrier
+        return _rows(pairs.S, pairs.lam, pairs.grad, frame.J_a, frame.J_b,
+                     float(self.activation), int(self.max_pairs), float(self.bound),
+                     gamma / frame.dt)
+
+
+@kernel
+def _rows(S, lam, grad, J_a, J_b, activation, max_pairs, bound, rate):  # type: ignore[no-untyped-def]
+    """G (k, nv), h (k,): one row per pair with S < activation (the nearest max_pairs)."""
+    L, O = S.shape
+    nv = J_a.shape[2]
+    cand = np.empty(L * O, dtype=np.int64)
+    k = 0
+    for i in range(L * O):
+        if S.flat[i] < activation:
+            cand[k] = i
+            k += 1
+    cand = cand[:k]
+    if k > max_pairs:  # the nearest max_pairs pairs
+        order = np.argsort(np.array([S.flat[i] for i in cand]))
+        cand = cand[order[:max_pairs]]
+        k = max_pairs
+    G = np.empty((k, nv))
+    h = np.empty(k)
+    m = 0
+    for i in cand:
+        li, oi = i // O, i % O
+        t = lam[li, oi]
+        norm2 = 0.0
+        for n in range(nv):
+            # -dS/dq = -grad^T J_p, J_p the closest point's Jacobian, lambda* fixed (envelope)
+            acc = 0.0
+            for c in range(3):
+                acc += grad[li, oi, c] * ((1.0 - t) * J_a[li, c, n] + t * J_b[li, c, n])
+            G[m, n] = -acc
+            norm2 += acc * acc
         # a link no joint moves (a robot's base) cannot change its S: its row would only
         # make the QP infeasible
-        moving = np.einsum("ij,ij->i", G, G) > 1e-24
-        if not np.all(moving):
-            G, h = G[moving], h[moving]
-        return G, h
+        if norm2 > 1e-24:
+            h[m] = rate * (S[li, oi] - bound)  # eq. 11 as a barrier
+            m += 1
+    return G[:m], h[:m]

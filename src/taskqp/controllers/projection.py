@@ -18,16 +18,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..frame import Frame
+from ..jit import kernel
 from ..tasks.base import Task
 from .stacking import stack_level
-
-
-def damped_pinv(M: NDArray[np.float64], damping: float, rcond: float) -> NDArray[np.float64]:
-    """M^T (M M^T + damping^2 I)^-1, or the truncated pseudo-inverse when damping is 0."""
-    if damping == 0.0:
-        return np.linalg.pinv(M, rcond=rcond)
-    k = M.shape[0]
-    return M.T @ np.linalg.solve(M @ M.T + damping**2 * np.eye(k), np.eye(k))
 
 
 class ProjectionController:
@@ -63,19 +56,37 @@ class ProjectionController:
         qdot_ff = np.zeros(nv)
         P = np.eye(nv)
         first = True
+        feedforward = self.compensation == "feedforward"
         for level in self.levels:
             # regularisers only matter alone (min-norm, which the pseudo-inverse is already)
             A, b, b_ff, _ = stack_level(level, frame, regularizers=False)
             if A.shape[0] == 0:
                 continue
-            AP = A @ P
-            Pinv = damped_pinv(AP, 0.0 if first else self.damping, self.rcond)
-            ref = qdot_ff if self.compensation == "feedforward" else qdot
-            qdot = qdot + Pinv @ (b - A @ ref)
-            qdot_ff = qdot_ff + Pinv @ (b_ff - A @ qdot_ff)
-            P = P - Pinv @ AP
+            qdot, qdot_ff, P = _project(np.ascontiguousarray(A, dtype=np.float64), b, b_ff, P,
+                                        qdot, qdot_ff, 0.0 if first else self.damping,
+                                        self.rcond, feedforward)
             first = False
         self.last_ok = bool(np.all(np.isfinite(qdot)))
         if not self.last_ok:  # NaN or inf from any task: stand still rather than integrate it
             return np.zeros(nv)
         return qdot
+
+
+@kernel
+def _project(A, b, b_ff, P, qdot, qdot_ff, damping, rcond, feedforward
+             ):  # type: ignore[no-untyped-def]
+    """One level of the recursion: (q_dot_k, q_dot_ff_k, P_k) from those of the level above.
+    A (k, nv), b and b_ff (k,), P (nv, nv)."""
+    AP = A @ P
+    k = AP.shape[0]
+    if damping == 0.0:
+        Pinv = np.ascontiguousarray(np.linalg.pinv(AP, rcond))
+    else:  # M^T (M M^T + damping^2 I)^-1
+        MMt = AP @ AP.T
+        for i in range(k):
+            MMt[i, i] += damping * damping
+        Pinv = np.ascontiguousarray(np.linalg.solve(MMt, AP).T)
+    ref = qdot_ff if feedforward else qdot
+    qdot = qdot + Pinv @ (b - A @ ref)
+    qdot_ff = qdot_ff + Pinv @ (b_ff - A @ qdot_ff)
+    return qdot, qdot_ff, P - Pinv @ AP

@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 
 from ..constraints.base import Constraint
 from ..frame import Frame
+from ..jit import kernel
 from ..tasks.base import Task
 from .backends import BIG, QPBackend
 from .stacking import stack_level
@@ -83,7 +84,6 @@ class QPController:
     def _setup(self, nv: int) -> None:
         """Arrays that depend only on nv, made once."""
         self._nv = nv
-        self._eye = self.eps * np.eye(nv)
         self._no_eq, self._no_b = np.zeros((0, nv)), np.zeros(0)
         self._lb0, self._ub0 = np.full(nv, -BIG), np.full(nv, BIG)
 
@@ -123,7 +123,7 @@ class QPController:
         (a degraded cycle).
         """
         G, h, lb, ub = self.constraint_rows(frame)
-        if not _finite(G, h, lb, ub):  # NaN or inf from a constraint: brake
+        if not _finite_rows(G, h, lb, ub):  # NaN or inf from a constraint: brake
             self.last_ok, self.last_degraded, self.last_rung = False, False, 2
             brake = np.clip(np.zeros(self._nv), lb, ub)
             return np.where(np.isfinite(brake), brake, 0.0)
@@ -135,17 +135,15 @@ class QPController:
             if A.shape[0] == 0:
                 continue
             if qdot is not None:
-                Z = self._nullspace(upper[0] if len(upper) == 1 else np.vstack(upper))
-                if Z.shape[1] == 0:
+                A_up = upper[0] if len(upper) == 1 else np.vstack(upper)
+                x, level_ok = self._solve_below(A_up, A, b, qdot, G, h, lb, ub)
+                if x is None:
                     break  # the levels above use every degree of freedom
-                x, level_ok = self._solve_below(A, b, Z, qdot, G, h, lb, ub)
                 if not level_ok:
                     degraded = True  # keep the solution of the levels above
                     break
             else:
-                H = A.T @ A
-                H += self._eye
-                g = -(b @ A)
+                H, g = _normal_equations(A, b, self.eps)
                 x, level_ok = self._solve_first(H, g, G, h, lb, ub)
                 if not level_ok:
                     x, level_ok = self._softened(H, g, G, h, lb, ub)
@@ -183,13 +181,13 @@ class QPController:
             x = np.linalg.solve(H, -g)
         except np.linalg.LinAlgError:
             return None
-        if not math.isfinite(float(x.sum())) or not _inside(x, G, h, lb, ub, relax):
+        if not _inside(x, G, h, lb, ub, relax):  # (False for NaN too)
             return None
         self.shortcuts += 1
         return x
 
     def _solve(self, H, g, Aeq, beq, G, h, lb, ub, warm=True):  # type: ignore[no-untyped-def]
-        if not _finite(H, g, beq):
+        if not _finite_rows(H, g, beq, beq):  # (Aeq: no level passes equalities any more)
             return np.zeros(H.shape[0]), False
         try:
             x, ok = self.backend.solve(H, g, Aeq, beq, G, h, lb, ub, warm=warm)
@@ -215,57 +213,134 @@ class QPController:
         x, ok = self._solve(Hs, gs, np.zeros((0, n + m)), np.zeros(0), Gs, h, lbs, ubs)
         return x[:n], ok
 
-    def _nullspace(self, A_up: NDArray[np.float64]) -> NDArray[np.float64]:
-        """(nv, k) orthonormal basis of the null space of the rows kept above."""
-        _, s, Vt = np.linalg.svd(A_up, full_matrices=True)
-        r = int(np.sum(s > self.rank_tol * max(s[0], 1.0)))
-        return Vt[r:].T
-
-    def _solve_below(self, A, b, Z, qdot, G, h, lb, ub):  # type: ignore[no-untyped-def]
-        """A lower level in the null space of the levels above: q_dot = q_dot* + Z z.
+    def _solve_below(self, A_up, A, b, qdot, G, h, lb, ub):  # type: ignore[no-untyped-def]
+        """A lower level in the null space Z of the rows kept above: q_dot = q_dot* + Z z.
 
         The levels above hold exactly by construction (no equality rows for the solver), and
         the constraints, widened by ``relax``, leave z = 0 strictly feasible: the level above
         met them to the solver's tolerance only. When the level's free minimiser meets the
-        constraints to within ``relax`` it is the answer (no solver call).
+        constraints to within ``relax`` it is the answer (no solver call). Returns (None,
+        True) when the levels above use every degree of freedom.
         """
-        k, r = Z.shape[1], self.relax
-        AZ = A @ Z
-        eye_k = self._below.get(k)
-        if eye_k is None:
-            eye_k = self._below[k] = self.eps * np.eye(k)  # made once per null-space size
-        H = AZ.T @ AZ
-        H += eye_k
-        g = -((b - A @ qdot) @ AZ)
         try:
-            z = np.linalg.solve(H, -g)
-            x = qdot + Z @ z
-            if math.isfinite(float(x.sum())) and _inside(x, G, h, lb, ub, r):
-                self.shortcuts += 1
-                return x, True
-        except np.linalg.LinAlgError:
-            pass
-        C = np.vstack([G @ Z, Z, -Z])  # constraint rows, then the box as rows
-        u = np.concatenate([h - G @ qdot, ub - qdot, qdot - lb])
-        # unit rows: the same relax for every row, none that dwarfs the others; rows z cannot
-        # move (a joint the levels above fix completely) are left out
-        norm = np.sqrt(np.einsum("ij,ij->i", C, C))
-        keep = norm > 1e-9
-        C, u = C[keep] / norm[keep, None], u[keep] / norm[keep] + r
-        free = np.full(k, BIG)
+            Z, H, g, x, free = _lower_level(A_up, A, b, qdot, G, h, lb, ub, self.eps,
+                                            self.rank_tol, self.relax)
+        except Exception:  # an SVD or solve that fails on a degenerate level
+            return qdot, False
+        if Z.shape[1] == 0:
+            return None, True
+        if free:
+            self.shortcuts += 1
+            return x, True
+        k = Z.shape[1]
+        C, u = _lower_rows(G, h, Z, qdot, lb, ub, self.relax)
+        free_box = self._below.get(k)
+        if free_box is None:
+            free_box = self._below[k] = np.full(k, BIG)  # made once per null-space size
         # z lives in this cycle's basis Z: last cycle's z is no start for it
-        z, ok = self._solve(H, g, np.zeros((0, k)), self._no_b, C, u, -free, free, warm=False)
+        z, ok = self._solve(H, g, np.zeros((0, k)), self._no_b, C, u, -free_box, free_box,
+                            warm=False)
         return qdot + Z @ z, ok
 
 
-def _finite(*arrays: NDArray[np.float64]) -> bool:
-    """No NaN or inf in any of the arrays (one reduction each; finite sums of finite
-    entries, since every entry here is far below 1e300)."""
-    return math.isfinite(sum(float(a.sum()) for a in arrays))
+@kernel
+def _normal_equations(A, b, eps):  # type: ignore[no-untyped-def]
+    """H = A^T A + eps I (n, n) and g = -A^T b (n,) of min |A x - b|^2 + eps |x|^2."""
+    H = A.T @ A
+    for i in range(H.shape[0]):
+        H[i, i] += eps
+    return H, -(A.T @ b)
 
 
-def _inside(x, G, h, lb, ub, tol) -> bool:  # type: ignore[no-untyped-def]
-    """G x <= h + tol and lb - tol <= x <= ub + tol."""
-    if G.shape[0] and float((G @ x - h).max()) > tol:
-        return False
-    return float(np.maximum(lb - x, x - ub).max()) <= tol
+@kernel
+def _lower_level(A_up, A, b, qdot, G, h, lb, ub, eps, rank_tol, relax
+                 ):  # type: ignore[no-untyped-def]
+    """Null-space basis Z (n, k) of A_up, the level's H (k, k) and g (k,) in z, its free
+    minimiser x = qdot + Z z (n,), and whether x meets the constraints to within relax."""
+    n = A_up.shape[1]
+    _, sv, Vt = np.linalg.svd(A_up, full_matrices=True)
+    top = max(sv[0], 1.0) if sv.shape[0] else 1.0
+    r = 0
+    for s in sv:
+        if s > rank_tol * top:
+            r += 1
+    Z = np.ascontiguousarray(Vt[r:].T)  # (n, k), orthonormal
+    k = n - r
+    if k == 0:
+        return Z, np.zeros((0, 0)), np.zeros(0), qdot, False
+    AZ = A @ Z
+    H = AZ.T @ AZ
+    for i in range(k):
+        H[i, i] += eps
+    g = -(AZ.T @ (b - A @ qdot))
+    z = np.linalg.solve(H, -g)
+    x = qdot + Z @ z
+    return Z, H, g, x, _inside(x, G, h, lb, ub, relax)
+
+
+@kernel
+def _lower_rows(G, h, Z, qdot, lb, ub, relax):  # type: ignore[no-untyped-def]
+    """The constraints in z: rows [G Z; Z; -Z] <= [h - G qdot; ub - qdot; qdot - lb], each
+    scaled to unit norm and widened by relax; rows z cannot move (a joint the levels above
+    fix completely) are left out."""
+    m, n, k = G.shape[0], Z.shape[0], Z.shape[1]
+    GZ = G @ Z
+    Gq = G @ qdot
+    C = np.empty((m + 2 * n, k))
+    u = np.empty(m + 2 * n)
+    rows = 0
+    for i in range(m + 2 * n):
+        norm2 = 0.0
+        for j in range(k):
+            if i < m:
+                c = GZ[i, j]
+            elif i < m + n:
+                c = Z[i - m, j]
+            else:
+                c = -Z[i - m - n, j]
+            C[rows, j] = c
+            norm2 += c * c
+        if norm2 <= 1e-18:
+            continue
+        if i < m:
+            ui = h[i] - Gq[i]
+        elif i < m + n:
+            ui = ub[i - m] - qdot[i - m]
+        else:
+            ui = qdot[i - m - n] - lb[i - m - n]
+        norm = math.sqrt(norm2)
+        for j in range(k):
+            C[rows, j] /= norm
+        u[rows] = ui / norm + relax
+        rows += 1
+    return C[:rows], u[:rows]
+
+
+@kernel
+def _finite_rows(M, v, lb, ub):  # type: ignore[no-untyped-def]
+    """No NaN or inf in M (m, n), v (m,), lb, ub."""
+    for x in M.flat:
+        if not math.isfinite(x):
+            return False
+    for x in v:
+        if not math.isfinite(x):
+            return False
+    for j in range(lb.shape[0]):
+        if not (math.isfinite(lb[j]) and math.isfinite(ub[j])):
+            return False
+    return True
+
+
+@kernel
+def _inside(x, G, h, lb, ub, tol):  # type: ignore[no-untyped-def]
+    """G x <= h + tol and lb - tol <= x <= ub + tol (False for NaN)."""
+    for i in range(G.shape[0]):
+        gx = 0.0
+        for j in range(x.shape[0]):
+            gx += G[i, j] * x[j]
+        if not gx - h[i] <= tol:
+            return False
+    for j in range(x.shape[0]):
+        if not (lb[j] - tol <= x[j] <= ub[j] + tol):
+            return False
+    return True

@@ -23,6 +23,7 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from ..jit import kernel
 from .hyperquadric import Hyperquadric
 
 BISECTION_STEPS = 20  # bracket the minimiser of a non-quadric obstacle to 1e-6 ...
@@ -53,9 +54,10 @@ class PairState:
 class PairField:
     """Pseudo-distance field of a fixed set of obstacles seen by links of fixed radii.
 
-    Everything that depends only on the radii and the obstacles (inflated semi-axes, weights,
-    exponents, rotations) is computed once here, so that :meth:`evaluate` does only the
-    per-cycle arithmetic.
+    Everything that depends only on the radii and the obstacles (inflated semi-axes, exponents,
+    rotations) is computed once here, so that :meth:`evaluate` does only the per-cycle
+    arithmetic: one compiled loop over the pairs (:mod:`taskqp.jit`), closed form for
+    quadrics, bisection + Newton for the others.
 
     Args:
         obstacles: the O obstacles.
@@ -79,125 +81,155 @@ class PairField:
             self.H = np.stack([o.inflated_axes(self.radii) for o in self.obstacles], axis=1)
             self.expo = np.stack([o.exponents for o in self.obstacles])  # (O, 3)
             self.quadric = np.array([o.is_quadric for o in self.obstacles])
-        self.W = 1.0 / self.H**2  # (L, O, 3)
-        self.axis_aligned = bool(np.all(self.rotation == np.eye(3)))
-        self.all_quadric = bool(np.all(self.quadric))
-        self._hq = np.flatnonzero(~self.quadric)  # obstacles that need the 1-D search
-
-    # -- frames ---------------------------------------------------------------------------
-    def _to_local(self, v: NDArray[np.float64]) -> NDArray[np.float64]:
-        """(L, O, 3) world vectors -> obstacle frames."""
-        if self.axis_aligned:
-            return v
-        return np.einsum("loi,oij->loj", v, self.rotation)
-
-    def _to_world(self, v: NDArray[np.float64]) -> NDArray[np.float64]:
-        if self.axis_aligned:
-            return v
-        return np.einsum("loj,oij->loi", v, self.rotation)
+        self.H = np.ascontiguousarray(self.H, dtype=np.float64)  # (L, O, 3) for the kernels
 
     # -- evaluation -----------------------------------------------------------------------
     def evaluate(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> PairState:
         """All L x O pairs for segments a (L, 3) -> b (L, 3)."""
-        if self.axis_aligned and self.all_quadric:
-            return self._evaluate_aligned_quadrics(a, b)
-        N = self._to_local(a[:, None, :] - self.center[None, :, :])  # eq. 4: N, (L, O, 3)
-        d = (b - a)[:, None, :]  # eq. 4: U = B_i - A_i, (L, 1, 3)
-        U = d if self.axis_aligned else np.einsum("lxi,oij->loj", d, self.rotation)
-        UW = U * self.W
-        num = (UW * N).sum(axis=-1)
-        den = (UW * U).sum(axis=-1)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            lam = np.where(den > 0, -num / den, 0.0)  # eq. 6
-        np.clip(lam, 0.0, 1.0, out=lam)  # eqs. 7-8
-        if not self.all_quadric:
-            Ub = np.broadcast_to(U, N.shape)[:, self._hq]
-            lam[:, self._hq] = self._bisect(N[:, self._hq], Ub, self._hq)
-        u = N + lam[..., None] * U  # eq. 8: q_c in the obstacle frame
-        if self.all_quadric:
-            uW = u * self.W
-            S = (uW * u).sum(axis=-1) - 1.0  # eq. 2 / eq. 10
-            g_local = 2.0 * uW
-        else:
-            S, g_local = self._general(u)
-        point = self._to_world(u) + self.center[None]
-        return PairState(S=S, lam=lam, point=point, grad=self._to_world(g_local))
-
-    def _evaluate_aligned_quadrics(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> PairState:
-        """Fast path: spheres and axis-aligned ellipsoids (the common case)."""
-        W = self.W
-        N = a[:, None, :] - self.center[None, :, :]  # eq. 4: N
-        U = (b - a)[:, None, :]  # eq. 4: U
-        UW = U * W
-        den = (UW * U).sum(axis=-1)
-        lam = -(UW * N).sum(axis=-1) / np.maximum(den, 1e-300)  # eq. 6
-        np.clip(lam, 0.0, 1.0, out=lam)  # eqs. 7-8
-        u = N + lam[..., None] * U  # eq. 8
-        uW = u * W
-        S = (uW * u).sum(axis=-1) - 1.0  # eq. 2
-        return PairState(S=S, lam=lam, point=u + self.center[None], grad=2.0 * uW)
-
-    def _general(self, u: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        s = u / self.H
-        e2 = 2.0 * self.expo[None]
-        a = np.abs(s)
-        S = np.sum(a**e2, axis=-1) - 1.0  # eq. 1
-        g = e2 * a ** (e2 - 1.0) * np.sign(s) / self.H
-        return S, g
-
-    def _bisect(
-        self, N: NDArray[np.float64], U: NDArray[np.float64], idx: NDArray[np.intp]
-    ) -> NDArray[np.float64]:
-        """Minimiser of the convex S(lambda) on [0, 1] from the monotone slope dS/dlambda:
-        bisection to a 1e-6 bracket, then Newton steps kept inside it (a step that leaves the
-        bracket is replaced by bisection)."""
-        H = self.H[:, idx]
-        e2 = 2.0 * self.expo[idx][None]
-        V = U / H
-
-        def slopes(lam: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-            s = N / H + lam[..., None] * V
-            a = np.abs(s)
-            d1 = np.sum(e2 * a ** (e2 - 1.0) * np.sign(s) * V, axis=-1)
-            d2 = np.sum(e2 * (e2 - 1.0) * a ** (e2 - 2.0) * V * V, axis=-1)
-            return d1, d2
-
-        d0, _ = slopes(np.zeros(N.shape[:2]))
-        d1, _ = slopes(np.ones(N.shape[:2]))
-        lo, hi = np.zeros(N.shape[:2]), np.ones(N.shape[:2])
-        for _ in range(BISECTION_STEPS):  # shrink the bracket to 2^-20 of the segment
-            mid = 0.5 * (lo + hi)
-            pos = slopes(mid)[0] > 0
-            hi = np.where(pos, mid, hi)
-            lo = np.where(pos, lo, mid)
-        lam = 0.5 * (lo + hi)
-        for _ in range(NEWTON_STEPS):  # then Newton, kept inside the bracket
-            g1, g2 = slopes(lam)
-            pos = g1 > 0
-            hi = np.where(pos, lam, hi)
-            lo = np.where(pos, lo, lam)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                step = lam - g1 / g2
-            ok = (g2 > 0) & (step > lo) & (step < hi)
-            lam = np.where(ok, step, 0.5 * (lo + hi))
-        lam = np.where(d0 >= 0, 0.0, lam)
-        return np.where(d1 <= 0, 1.0, lam)
+        S, lam, point, grad = _pairs(np.ascontiguousarray(a, dtype=np.float64),
+                                     np.ascontiguousarray(b, dtype=np.float64), self.center,
+                                     self.rotation, self.H, self.expo, self.quadric,
+                                     BISECTION_STEPS, NEWTON_STEPS)
+        return PairState(S=S, lam=lam, point=point, grad=grad)
 
     def at_points(
         self, x: NDArray[np.float64], link: int
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """S (P, O) and dS/dx (P, O, 3) at points x (P, 3) inflated by link ``link``'s radius."""
-        if self.axis_aligned and self.all_quadric:
-            u = x[:, None, :] - self.center[None]
-            uW = u * self.W[link][None]
-            return (uW * u).sum(axis=-1) - 1.0, 2.0 * uW  # eq. 2
-        u = self._to_local(x[:, None, :] - self.center[None])
-        H = np.broadcast_to(self.H[link][None], u.shape)
-        if self.all_quadric:
-            W = 1.0 / H**2
-            return np.einsum("lok,lok->lo", u * W, u) - 1.0, self._to_world(2.0 * u * W)
-        s = u / H
-        e2 = 2.0 * self.expo[None]
-        a = np.abs(s)
-        S = np.sum(a**e2, axis=-1) - 1.0
-        return S, self._to_world(e2 * a ** (e2 - 1.0) * np.sign(s) / H)
+        x = np.ascontiguousarray(x, dtype=np.float64).reshape(-1, 3)
+        return _points(x, self.center, self.rotation, self.H[link], self.expo, self.quadric)
+
+
+# -- kernels: one pair at a time, compiled (taskqp.jit) ---------------------------------------
+
+@kernel
+def _value(u, h, e, quadric, grad):  # type: ignore[no-untyped-def]
+    """S at u (3,) in the obstacle frame (eq. 1; eq. 2 for a quadric), dS/du into grad."""
+    S = -1.0
+    for i in range(3):
+        if quadric:
+            w = 1.0 / (h[i] * h[i])
+            S += w * u[i] * u[i]
+            grad[i] = 2.0 * w * u[i]
+        else:
+            si = u[i] / h[i]
+            ai = abs(si)
+            e2 = 2.0 * e[i]
+            S += ai**e2
+            grad[i] = e2 * ai ** (e2 - 1.0) * np.sign(si) / h[i]
+    return S
+
+
+@kernel
+def _slope(N, U, lam, h, e):  # type: ignore[no-untyped-def]
+    """dS/dlambda and d2S/dlambda2 at lambda along N + lambda U (obstacle frame)."""
+    d1 = 0.0
+    d2 = 0.0
+    for i in range(3):
+        si = (N[i] + lam * U[i]) / h[i]
+        vi = U[i] / h[i]
+        ai = abs(si)
+        e2 = 2.0 * e[i]
+        d1 += e2 * ai ** (e2 - 1.0) * np.sign(si) * vi
+        d2 += e2 * (e2 - 1.0) * ai ** (e2 - 2.0) * vi * vi
+    return d1, d2
+
+
+@kernel
+def _minimiser(N, U, h, e, quadric, bisection_steps, newton_steps):  # type: ignore[no-untyped-def]
+    """lambda* in [0, 1] minimising S(N + lambda U)."""
+    if quadric:
+        num = 0.0
+        den = 0.0
+        for i in range(3):
+            w = 1.0 / (h[i] * h[i])
+            num += U[i] * w * N[i]
+            den += U[i] * w * U[i]
+        lam = -num / den if den > 0.0 else 0.0  # eq. 6
+        return min(max(lam, 0.0), 1.0)  # eqs. 7-8
+    # S(lambda) is convex: its slope is monotone. Bisection on the slope's sign to a
+    # 2^-20 bracket, then Newton steps kept inside the bracket (safeguarded).
+    if _slope(N, U, 0.0, h, e)[0] >= 0.0:
+        return 0.0
+    if _slope(N, U, 1.0, h, e)[0] <= 0.0:
+        return 1.0
+    lo, hi = 0.0, 1.0
+    for _ in range(bisection_steps):
+        mid = 0.5 * (lo + hi)
+        if _slope(N, U, mid, h, e)[0] > 0.0:
+            hi = mid
+        else:
+            lo = mid
+    lam = 0.5 * (lo + hi)
+    for _ in range(newton_steps):
+        g1, g2 = _slope(N, U, lam, h, e)
+        if g1 > 0.0:
+            hi = lam
+        else:
+            lo = lam
+        step = lam - g1 / g2 if g2 > 0.0 else -1.0
+        lam = step if lo < step < hi else 0.5 * (lo + hi)
+    return lam
+
+
+@kernel
+def _pairs(a, b, center, rotation, H, expo, quadric, bisection_steps, newton_steps
+           ):  # type: ignore[no-untyped-def]
+    """S (L, O), lambda* (L, O), closest point (L, O, 3) and dS/dx there (L, O, 3)."""
+    L, O = a.shape[0], center.shape[0]
+    S = np.empty((L, O))
+    lam = np.empty((L, O))
+    point = np.empty((L, O, 3))
+    grad = np.empty((L, O, 3))
+    N = np.empty(3)
+    U = np.empty(3)
+    u = np.empty(3)
+    g = np.empty(3)
+    for o in range(O):
+        R = rotation[o]
+        for li in range(L):
+            for j in range(3):  # eq. 4 in the obstacle frame: N = R^T (A - c), U = R^T (B - A)
+                N[j] = 0.0
+                U[j] = 0.0
+                for i in range(3):
+                    N[j] += R[i, j] * (a[li, i] - center[o, i])
+                    U[j] += R[i, j] * (b[li, i] - a[li, i])
+            h = H[li, o]
+            t = _minimiser(N, U, h, expo[o], quadric[o], bisection_steps, newton_steps)
+            for j in range(3):
+                u[j] = N[j] + t * U[j]  # eq. 8: the closest point, obstacle frame
+            S[li, o] = _value(u, h, expo[o], quadric[o], g)
+            lam[li, o] = t
+            for i in range(3):  # back to the world frame
+                pw = center[o, i]
+                gw = 0.0
+                for j in range(3):
+                    pw += R[i, j] * u[j]
+                    gw += R[i, j] * g[j]
+                point[li, o, i] = pw
+                grad[li, o, i] = gw
+    return S, lam, point, grad
+
+
+@kernel
+def _points(x, center, rotation, h_link, expo, quadric):  # type: ignore[no-untyped-def]
+    """S (P, O) and dS/dx (P, O, 3) at points x (P, 3); h_link (O, 3) inflated semi-axes."""
+    P, O = x.shape[0], center.shape[0]
+    S = np.empty((P, O))
+    grad = np.empty((P, O, 3))
+    u = np.empty(3)
+    g = np.empty(3)
+    for o in range(O):
+        R = rotation[o]
+        for p in range(P):
+            for j in range(3):
+                u[j] = 0.0
+                for i in range(3):
+                    u[j] += R[i, j] * (x[p, i] - center[o, i])
+            S[p, o] = _value(u, h_link[o], expo[o], quadric[o], g)
+            for i in range(3):
+                gw = 0.0
+                for j in range(3):
+                    gw += R[i, j] * g[j]
+                grad[p, o, i] = gw
+    return S, grad

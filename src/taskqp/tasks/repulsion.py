@@ -16,6 +16,7 @@ reading) or to the avoidance velocity x0_dot (eq. 20 as printed), by the task th
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -24,6 +25,7 @@ from numpy.typing import NDArray
 
 from ..errors import ConfigError
 from ..frame import Frame
+from ..jit import kernel
 
 
 @dataclass
@@ -70,32 +72,13 @@ class DynamicRepulsion:
         centers: NDArray[np.float64],
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Potential U (O,) and force F (O, 3) [1/s] per obstacle at point x (3,), velocity v."""
-        O = len(S)
-        U, F = np.zeros(O), np.zeros((O, 3))
-        speed = float(np.sqrt(v @ v))
-        if O == 0 or speed == 0.0 or not np.any(S < self.threshold):
-            return U, F  # the common case: nothing near, nothing to compute
-        rel = x[None, :] - centers  # eq. 19: x relative to each obstacle
-        dist = np.linalg.norm(rel, axis=1)
-        cos = rel @ v / (speed * dist)  # eq. 19
-        Sc = np.maximum(S, self.min_S)
-        on = (cos < 0.0) & (S < self.threshold)  # theta in (pi/2, pi], inside the zone
-        if not np.any(on):
-            return U, F
-        if self.cutoff == "smooth":
-            g = 1.0 / Sc - 1.0 / self.threshold
-        else:
-            g = 1.0 / Sc
-        dg = -1.0 / Sc**2 * (S > self.min_S)  # g'(S); constant below the floor
-        grad_cos = v[None, :] / (speed * dist[:, None]) - (
-            cos[:, None] * rel / dist[:, None] ** 2
-        )
-        mc = np.where(on, -cos, 0.0)
-        U = mc**self.beta * speed * g * on  # eq. 17
-        # eq. 18: F = -dU/dx = beta (-c)^(beta-1) |v| g grad(c) - (-c)^beta |v| g'(S) grad(S)
-        F = (self.beta * mc[:, None] ** (self.beta - 1.0) * speed * g[:, None] * grad_cos
-             - (mc**self.beta * speed * dg)[:, None] * grad_S) * on[:, None]
-        return U, F
+        return _field(np.ascontiguousarray(x, dtype=np.float64),
+                      np.ascontiguousarray(v, dtype=np.float64),
+                      np.ascontiguousarray(S, dtype=np.float64),
+                      np.ascontiguousarray(grad_S, dtype=np.float64).reshape(-1, 3),
+                      np.ascontiguousarray(centers, dtype=np.float64).reshape(-1, 3),
+                      float(self.beta), float(self.threshold), float(self.min_S),
+                      self.cutoff == "smooth")
 
     def adjustment(self, frame: Frame, v_command: NDArray[np.float64]) -> NDArray[np.float64]:
         """Delta x_adj (3,) [m/s] at the frame's end effector; also stored in frame.force."""
@@ -106,10 +89,44 @@ class DynamicRepulsion:
             v = frame.J_ee @ frame.qdot_prev
         else:
             v = v_command
-        _, F = self.field(frame.x_ee, v, S, grad, frame.field.center)
+        _, F = _field(frame.x_ee, v, S, grad, frame.field.center, float(self.beta),
+                      float(self.threshold), float(self.min_S), self.cutoff == "smooth")
         dx = self.scale * F.sum(axis=0)
-        n = float(np.linalg.norm(dx))
+        n = math.sqrt(float(dx @ dx))
         if n > self.max_speed:
             dx *= self.max_speed / n
         frame.force = dx
         return dx
+
+
+@kernel
+def _field(x, v, S, grad_S, centers, beta, threshold, min_S, smooth):  # type: ignore[no-untyped-def]
+    """U (O,), F (O, 3) of eqs. 17-19, one obstacle at a time (see DynamicRepulsion.field)."""
+    O = S.shape[0]
+    U = np.zeros(O)
+    F = np.zeros((O, 3))
+    speed = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    if speed == 0.0:
+        return U, F
+    for o in range(O):
+        s = S[o]
+        if not s < threshold:
+            continue  # outside the zone (or NaN): no field
+        r0, r1, r2 = x[0] - centers[o, 0], x[1] - centers[o, 1], x[2] - centers[o, 2]
+        dist = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)  # eq. 19: x relative to the obstacle
+        cos = (r0 * v[0] + r1 * v[1] + r2 * v[2]) / (speed * dist)  # eq. 19
+        if not cos < 0.0:
+            continue  # theta in [0, pi/2]: moving away
+        sc = max(s, min_S)
+        g = 1.0 / sc - 1.0 / threshold if smooth else 1.0 / sc
+        dg = -1.0 / (sc * sc) if s > min_S else 0.0  # g'(S); constant below the floor
+        mc = -cos
+        mcb = mc**beta
+        U[o] = mcb * speed * g  # eq. 17
+        # eq. 18: F = -dU/dx = beta (-c)^(beta-1) |v| g grad(c) - (-c)^beta |v| g'(S) grad(S)
+        a = beta * mc ** (beta - 1.0) * speed * g
+        b = mcb * speed * dg
+        for i, ri in enumerate((r0, r1, r2)):
+            grad_cos = v[i] / (speed * dist) - cos * ri / (dist * dist)
+            F[o, i] = a * grad_cos - b * grad_S[o, i]
+    return U, F
