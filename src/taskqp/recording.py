@@ -32,6 +32,7 @@ if TYPE_CHECKING:
     from .simulate import Result
 
 ARM_EVERY = 10  # log the 3D arm every 10 cycles (100 Hz at dt = 1 ms)
+PATH_EVERY = 100  # the end-effector path so far, every 100 cycles (its strip grows each time)
 FORCE_VIS_SCALE = 0.1  # arrow length [m] per [m/s] of Delta x_adj
 
 
@@ -202,10 +203,12 @@ class Recorder:
                  columns=rr.Capsules3D.columns(lengths=ln, radii=radii,
                                                translations=a.reshape(-1, 3),
                                                quaternions=quat).partition([L] * len(ka)))
-            # path so far, as a growing strip
-            strips = [res.x_ee[: i + 1 : ARM_EVERY] for i in ka]
-            send("world/ee_path", indexes=[rr.TimeColumn("step", sequence=ka),
-                                           rr.TimeColumn("sim_time", duration=res.t[ka])],
+        # path so far, as a growing strip
+        kp = k[k % PATH_EVERY == 0]
+        if len(kp):
+            strips = [res.x_ee[: i + 1 : ARM_EVERY] for i in kp]
+            send("world/ee_path", indexes=[rr.TimeColumn("step", sequence=kp),
+                                           rr.TimeColumn("sim_time", duration=res.t[kp])],
                  columns=rr.LineStrips3D.columns(strips=strips))
 
     def close(self) -> None:

@@ -81,7 +81,7 @@ def simulate(
     stack: Stack,
     *,
     on_chunk: Callable[[Result, int, int], None] | None = None,
-    chunk: int = 250,
+    chunk: int = 1000,
     progress: bool = False,
     compute_metrics: bool = True,
     should_stop: Callable[[], bool] | None = None,

@@ -82,14 +82,17 @@ class PairField:
             self.expo = np.stack([o.exponents for o in self.obstacles])  # (O, 3)
             self.quadric = np.array([o.is_quadric for o in self.obstacles])
         self.H = np.ascontiguousarray(self.H, dtype=np.float64)  # (L, O, 3) for the kernels
+        self.W = 1.0 / self.H**2  # (L, O, 3): the quadric weights of eq. 2
+        self.aligned = np.array([bool(np.all(R == np.eye(3))) for R in self.rotation],
+                                dtype=np.bool_)  # (O,): no rotation needed
 
     # -- evaluation -----------------------------------------------------------------------
     def evaluate(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> PairState:
         """All L x O pairs for segments a (L, 3) -> b (L, 3)."""
         S, lam, point, grad = _pairs(np.ascontiguousarray(a, dtype=np.float64),
                                      np.ascontiguousarray(b, dtype=np.float64), self.center,
-                                     self.rotation, self.H, self.expo, self.quadric,
-                                     BISECTION_STEPS, NEWTON_STEPS)
+                                     self.rotation, self.aligned, self.H, self.W, self.expo,
+                                     self.quadric, BISECTION_STEPS, NEWTON_STEPS)
         return PairState(S=S, lam=lam, point=point, grad=grad)
 
     def at_points(
@@ -97,7 +100,8 @@ class PairField:
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """S (P, O) and dS/dx (P, O, 3) at points x (P, 3) inflated by link ``link``'s radius."""
         x = np.ascontiguousarray(x, dtype=np.float64).reshape(-1, 3)
-        return _points(x, self.center, self.rotation, self.H[link], self.expo, self.quadric)
+        return _points(x, self.center, self.rotation, self.aligned, self.H[link], self.W[link],
+                       self.expo, self.quadric)
 
 
 # -- kernels: one pair at a time, compiled (taskqp.jit) ---------------------------------------
@@ -173,9 +177,10 @@ def _minimiser(N, U, h, e, quadric, bisection_steps, newton_steps):  # type: ign
 
 
 @kernel
-def _pairs(a, b, center, rotation, H, expo, quadric, bisection_steps, newton_steps
+def _pairs(a, b, center, rotation, aligned, H, W, expo, quadric, bisection_steps, newton_steps
            ):  # type: ignore[no-untyped-def]
-    """S (L, O), lambda* (L, O), closest point (L, O, 3) and dS/dx there (L, O, 3)."""
+    """S (L, O), lambda* (L, O), closest point (L, O, 3) and dS/dx there (L, O, 3).
+    W (L, O, 3) = 1 / H^2; aligned (O,): the obstacle's frame is the world's."""
     L, O = a.shape[0], center.shape[0]
     S = np.empty((L, O))
     lam = np.empty((L, O))
@@ -187,33 +192,53 @@ def _pairs(a, b, center, rotation, H, expo, quadric, bisection_steps, newton_ste
     g = np.empty(3)
     for o in range(O):
         R = rotation[o]
+        c0, c1, c2 = center[o, 0], center[o, 1], center[o, 2]
         for li in range(L):
-            for j in range(3):  # eq. 4 in the obstacle frame: N = R^T (A - c), U = R^T (B - A)
-                N[j] = 0.0
-                U[j] = 0.0
-                for i in range(3):
-                    N[j] += R[i, j] * (a[li, i] - center[o, i])
-                    U[j] += R[i, j] * (b[li, i] - a[li, i])
-            h = H[li, o]
-            t = _minimiser(N, U, h, expo[o], quadric[o], bisection_steps, newton_steps)
-            for j in range(3):
-                u[j] = N[j] + t * U[j]  # eq. 8: the closest point, obstacle frame
-            S[li, o] = _value(u, h, expo[o], quadric[o], g)
+            # eq. 4 in the obstacle frame: N = R^T (A - c), U = R^T (B - A)
+            n0, n1, n2 = a[li, 0] - c0, a[li, 1] - c1, a[li, 2] - c2
+            v0, v1, v2 = b[li, 0] - a[li, 0], b[li, 1] - a[li, 1], b[li, 2] - a[li, 2]
+            if not aligned[o]:
+                n0, n1, n2 = (R[0, 0] * n0 + R[1, 0] * n1 + R[2, 0] * n2,
+                              R[0, 1] * n0 + R[1, 1] * n1 + R[2, 1] * n2,
+                              R[0, 2] * n0 + R[1, 2] * n1 + R[2, 2] * n2)
+                v0, v1, v2 = (R[0, 0] * v0 + R[1, 0] * v1 + R[2, 0] * v2,
+                              R[0, 1] * v0 + R[1, 1] * v1 + R[2, 1] * v2,
+                              R[0, 2] * v0 + R[1, 2] * v1 + R[2, 2] * v2)
+            if quadric[o]:  # closed form (eqs. 5-8) and eq. 2, in scalars
+                w0, w1, w2 = W[li, o, 0], W[li, o, 1], W[li, o, 2]
+                den = w0 * v0 * v0 + w1 * v1 * v1 + w2 * v2 * v2
+                t = -(w0 * v0 * n0 + w1 * v1 * n1 + w2 * v2 * n2) / den if den > 0.0 else 0.0
+                t = min(max(t, 0.0), 1.0)  # eqs. 6-8
+                u0, u1, u2 = n0 + t * v0, n1 + t * v1, n2 + t * v2
+                S[li, o] = w0 * u0 * u0 + w1 * u1 * u1 + w2 * u2 * u2 - 1.0
+                g0, g1, g2 = 2.0 * w0 * u0, 2.0 * w1 * u1, 2.0 * w2 * u2
+            else:  # 1-D search along the segment, then eq. 1
+                N[0], N[1], N[2] = n0, n1, n2
+                U[0], U[1], U[2] = v0, v1, v2
+                h = H[li, o]
+                t = _minimiser(N, U, h, expo[o], False, bisection_steps, newton_steps)
+                u[0], u[1], u[2] = n0 + t * v0, n1 + t * v1, n2 + t * v2
+                S[li, o] = _value(u, h, expo[o], False, g)
+                u0, u1, u2 = u[0], u[1], u[2]
+                g0, g1, g2 = g[0], g[1], g[2]
             lam[li, o] = t
-            for i in range(3):  # back to the world frame
-                pw = center[o, i]
-                gw = 0.0
-                for j in range(3):
-                    pw += R[i, j] * u[j]
-                    gw += R[i, j] * g[j]
-                point[li, o, i] = pw
-                grad[li, o, i] = gw
+            if not aligned[o]:  # back to the world frame
+                u0, u1, u2 = (R[0, 0] * u0 + R[0, 1] * u1 + R[0, 2] * u2,
+                              R[1, 0] * u0 + R[1, 1] * u1 + R[1, 2] * u2,
+                              R[2, 0] * u0 + R[2, 1] * u1 + R[2, 2] * u2)
+                g0, g1, g2 = (R[0, 0] * g0 + R[0, 1] * g1 + R[0, 2] * g2,
+                              R[1, 0] * g0 + R[1, 1] * g1 + R[1, 2] * g2,
+                              R[2, 0] * g0 + R[2, 1] * g1 + R[2, 2] * g2)
+            point[li, o, 0], point[li, o, 1], point[li, o, 2] = u0 + c0, u1 + c1, u2 + c2
+            grad[li, o, 0], grad[li, o, 1], grad[li, o, 2] = g0, g1, g2
     return S, lam, point, grad
 
 
 @kernel
-def _points(x, center, rotation, h_link, expo, quadric):  # type: ignore[no-untyped-def]
-    """S (P, O) and dS/dx (P, O, 3) at points x (P, 3); h_link (O, 3) inflated semi-axes."""
+def _points(x, center, rotation, aligned, h_link, w_link, expo, quadric
+            ):  # type: ignore[no-untyped-def]
+    """S (P, O) and dS/dx (P, O, 3) at points x (P, 3); h_link (O, 3) inflated semi-axes,
+    w_link = 1 / h_link^2."""
     P, O = x.shape[0], center.shape[0]
     S = np.empty((P, O))
     grad = np.empty((P, O, 3))
@@ -222,14 +247,22 @@ def _points(x, center, rotation, h_link, expo, quadric):  # type: ignore[no-unty
     for o in range(O):
         R = rotation[o]
         for p in range(P):
-            for j in range(3):
-                u[j] = 0.0
-                for i in range(3):
-                    u[j] += R[i, j] * (x[p, i] - center[o, i])
-            S[p, o] = _value(u, h_link[o], expo[o], quadric[o], g)
-            for i in range(3):
-                gw = 0.0
-                for j in range(3):
-                    gw += R[i, j] * g[j]
-                grad[p, o, i] = gw
+            u0, u1, u2 = x[p, 0] - center[o, 0], x[p, 1] - center[o, 1], x[p, 2] - center[o, 2]
+            if not aligned[o]:
+                u0, u1, u2 = (R[0, 0] * u0 + R[1, 0] * u1 + R[2, 0] * u2,
+                              R[0, 1] * u0 + R[1, 1] * u1 + R[2, 1] * u2,
+                              R[0, 2] * u0 + R[1, 2] * u1 + R[2, 2] * u2)
+            if quadric[o]:  # eq. 2
+                w0, w1, w2 = w_link[o, 0], w_link[o, 1], w_link[o, 2]
+                S[p, o] = w0 * u0 * u0 + w1 * u1 * u1 + w2 * u2 * u2 - 1.0
+                g0, g1, g2 = 2.0 * w0 * u0, 2.0 * w1 * u1, 2.0 * w2 * u2
+            else:  # eq. 1
+                u[0], u[1], u[2] = u0, u1, u2
+                S[p, o] = _value(u, h_link[o], expo[o], False, g)
+                g0, g1, g2 = g[0], g[1], g[2]
+            if not aligned[o]:
+                g0, g1, g2 = (R[0, 0] * g0 + R[0, 1] * g1 + R[0, 2] * g2,
+                              R[1, 0] * g0 + R[1, 1] * g1 + R[1, 2] * g2,
+                              R[2, 0] * g0 + R[2, 1] * g1 + R[2, 2] * g2)
+            grad[p, o, 0], grad[p, o, 1], grad[p, o, 2] = g0, g1, g2
     return S, grad
