@@ -29,10 +29,13 @@ def stack_level(
         k = term.A.shape[0]
         if k == 0:
             continue
-        A, b, bff = term.A, term.b, term.b if term.b_ff is None else term.b_ff
+        A, b = term.A, term.b
+        bff = b if term.b_ff is None else term.b_ff
         if task.weight != 1.0:  # most tasks weigh 1: no copy for them
             w = math.sqrt(task.weight)
-            A, b, bff = w * A, w * b, w * bff
+            A, b = w * A, w * b
+            if feedforward:
+                bff = w * bff
         As.append(A)
         bs.append(b)
         bffs.append(bff)

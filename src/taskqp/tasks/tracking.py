@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -9,6 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ConfigError
 from ..frame import Frame
+from ..jit import kernel
 from .base import Task, TaskTerm
 from .repulsion import DynamicRepulsion
 
@@ -74,13 +76,8 @@ class Tracking(Task):
 
     def command(self, frame: Frame) -> NDArray[np.float64]:
         """xd_dot + K_e e (3,) [m/s]: the nominal end-effector velocity (eq. 22)."""
-        e = frame.x_d - frame.x_ee  # eq. 24
-        fb = self.gain.diagonal(e) * e
-        if self.max_feedback is not None:
-            n = float(np.sqrt(fb @ fb))
-            if n > self.max_feedback:
-                fb = fb * (self.max_feedback / n)
-        return frame.xd_dot + fb  # eq. 22
+        cap = math.inf if self.max_feedback is None else float(self.max_feedback)
+        return _command(frame.x_d, frame.x_ee, frame.xd_dot, self.gain.k0, self.gain.k, cap)
 
     def compute(self, frame: Frame) -> TaskTerm:
         v = self.command(frame)
@@ -88,3 +85,21 @@ class Tracking(Task):
         if self.repulsion is not None:
             v = v + self.repulsion.adjustment(frame, v)  # eq. 20 applied at the end effector
         return TaskTerm(frame.J_ee, v, b_ff=frame.xd_dot)  # eq. 12: x_dot = J q_dot
+
+
+@kernel
+def _command(x_d, x_ee, xd_dot, k0, k, cap):  # type: ignore[no-untyped-def]
+    """xd_dot + K_e e with K_e = diag(k0 + k |e|) (eqs. 22, 24, 26), |K_e e| capped at cap."""
+    fb = np.empty(3)
+    n2 = 0.0
+    for i in range(3):
+        e = x_d[i] - x_ee[i]  # eq. 24
+        fb[i] = (k0[i] + k[i] * abs(e)) * e  # eq. 26
+        n2 += fb[i] * fb[i]
+    scale = 1.0
+    if n2 > cap * cap:
+        scale = cap / math.sqrt(n2)
+    out = np.empty(3)
+    for i in range(3):
+        out[i] = xd_dot[i] + scale * fb[i]  # eq. 22
+    return out
