@@ -156,19 +156,94 @@ def case_scaling(sc: taskqp.Scenario, reps: int, counts: list[int]) -> list[dict
     scenes = {3: sc} | {n: dataclasses.replace(sc, obstacles=scattered(sc, n),
                                                name=f"{n} obstacles") for n in counts}
     times: dict[int, list[np.ndarray]] = {n: [] for n in scenes}
+    dist: dict[int, list[np.ndarray]] = {n: [] for n in scenes}
     for _ in range(reps):
         for n, s in scenes.items():
-            times[n].append(run_instrumented(s, taskqp.load_stack("qp", s)).total)
+            b = run_instrumented(s, taskqp.load_stack("qp", s))
+            times[n].append(b.total)
+            dist[n].append(b.distances)
     rows = []
     base = float(np.median(np.concatenate(times[3])))
-    for n in counts:
+    for n in [*counts, 3]:
         t = np.concatenate(times[n])
         rows.append({"obstacles": n, "cycle_us": stats_us(t),
-                     "ratio_to_paper_scene": float(np.median(t)) / base})
-        log(f"  {n} obstacles: median {rows[-1]['cycle_us']['median']:.1f} us")
-    rows.append({"obstacles": 3, "cycle_us": stats_us(np.concatenate(times[3])),
-                 "ratio_to_paper_scene": 1.0, "paper_scene": True})
+                     "distances_us": stats_us(np.concatenate(dist[n])),
+                     "ratio_to_paper_scene": float(np.median(t)) / base} |
+                    ({"paper_scene": True} if n == 3 else {}))
+        if n != 3:
+            log(f"  {n} obstacles: median {rows[-1]['cycle_us']['median']:.1f} us")
     return rows
+
+
+def case_solvers(sc: taskqp.Scenario, reps: int) -> dict:
+    """The default stack's own QPs, captured from one paper run and replayed through each
+    solver: level 1 (warm-started proxsuite, persistent per row count, vs DAQP) and the lower
+    levels that needed a solver (cold proxsuite vs DAQP). Time per solve, and how the two
+    answers compare: objective difference (DAQP - proxsuite) and worst constraint violation."""
+    from taskqp.controllers import backends, qp as qp_module
+
+    level1: list[tuple] = []
+    lower: list[tuple] = []
+    orig_first = qp_module.QPController._solve_first
+    orig_solve = qp_module.QPController._solve
+
+    def first(self, H, g, G, h, lb, ub):  # type: ignore[no-untyped-def]
+        level1.append((H.copy(), g.copy(), G.copy(), h.copy(), lb.copy(), ub.copy()))
+        return orig_first(self, H, g, G, h, lb, ub)
+
+    def solve(self, H, g, Aeq, beq, G, h, lb, ub, warm=True):  # type: ignore[no-untyped-def]
+        if not warm:
+            lower.append((H.copy(), g.copy(), G.copy(), h.copy(), lb.copy(), ub.copy()))
+        return orig_solve(self, H, g, Aeq, beq, G, h, lb, ub, warm)
+
+    qp_module.QPController._solve_first = first
+    qp_module.QPController._solve = solve
+    try:
+        taskqp.simulate(sc, taskqp.load_stack("qp", sc), compute_metrics=False)
+    finally:
+        qp_module.QPController._solve_first = orig_first
+        qp_module.QPController._solve = orig_solve
+    clock = time.perf_counter
+    out: dict = {}
+    for name, problems, warm in (("level1", level1, True), ("lower", lower, False)):
+        t_prox, t_daqp = [], []
+        for _ in range(reps):
+            prox, dq = backends.ProxqpBackend(1e-9), backends.DaqpBackend(1e-9)
+            xs = []
+            for H, g, G, h, lb, ub in problems:
+                ne = np.zeros((0, H.shape[0]))
+                t0 = clock()
+                xp, _ = prox.solve(H, g, ne, np.zeros(0), G, h, lb, ub, warm=warm)
+                t1 = clock()
+                xd, _ = dq.solve(H, g, ne, np.zeros(0), G, h, lb, ub)
+                t2 = clock()
+                t_prox.append(t1 - t0)
+                t_daqp.append(t2 - t1)
+                xs.append((xp, xd))
+
+        def f(x, H, g):  # type: ignore[no-untyped-def]
+            return 0.5 * x @ H @ x + g @ x
+
+        def viol(x, G, h, lb, ub):  # type: ignore[no-untyped-def]
+            v = max(0.0, float(np.max(lb - x)), float(np.max(x - ub)))
+            return max(v, float(np.max(G @ x - h))) if len(h) else v
+
+        if not problems:
+            out[name] = {"problems": 0}
+            continue
+        df = [f(xd, H, g) - f(xp, H, g) for (xp, xd), (H, g, *_) in zip(xs, problems)]
+        out[name] = {
+            "problems": len(problems),
+            "proxsuite_us": stats_us(np.array(t_prox)), "daqp_us": stats_us(np.array(t_daqp)),
+            "objective_daqp_minus_proxsuite": {"min": float(min(df)), "max": float(max(df))},
+            "daqp_better_by_more_than_1e-9": int(sum(d < -1e-9 for d in df)),
+            "proxsuite_better_by_more_than_1e-9": int(sum(d > 1e-9 for d in df)),
+            "max_violation_proxsuite": max(viol(xp, *pr[2:]) for (xp, _), pr in zip(xs, problems)),
+            "max_violation_daqp": max(viol(xd, *pr[2:]) for (_, xd), pr in zip(xs, problems)),
+        }
+        log(f"  {name}: {len(problems)} problems, proxsuite "
+            f"{out[name]['proxsuite_us']['median']:.1f} us, DAQP {out[name]['daqp_us']['median']:.1f} us")
+    return out
 
 
 def case_recording(sc: taskqp.Scenario, reps: int, tmp: Path) -> dict:
@@ -193,26 +268,43 @@ def markdown(res: dict) -> str:
     out = [f"Machine: {res['machine']}; taskqp {res['taskqp']}; "
            f"{res['repetitions']} repetition(s) of {res['steps']} cycles per case.", ""]
     fl = res["floor"]["cycle_us"]["median"]
+    fd = res["floor"]["daqp_cycle_us"]["median"]
     out += ["| stack | cycle median [us] | p99 [us] | p99/median | kinematics | distances "
-            "| assembly | solve | x floor |",
-            "|---|---|---|---|---|---|---|---|---|"]
+            "| assembly | solve | x floor | x DAQP floor |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
     for r in res["stacks"]:
         c = r["cycle_us"]
         out.append(f"| {r['stack']} | {c['median']:.1f} | {c['p99']:.1f} | "
                    f"{c['p99'] / c['median']:.2f} | {r['kinematics_us']['median']:.1f} | "
                    f"{r['distances_us']['median']:.1f} | {r['assembly_us']['median']:.1f} | "
-                   f"{r['solve_us']['median']:.1f} | {c['median'] / fl:.1f} |")
+                   f"{r['solve_us']['median']:.1f} | {c['median'] / fl:.1f} | "
+                   f"{c['median'] / fd:.1f} |")
     f = res["floor"]
     out += ["", f"Floor (Pinocchio FK + {f['jacobians']} Jacobians + one warm-started proxsuite "
             f"dense solve, {f['inequality_rows']} inequality rows): median "
             f"{f['cycle_us']['median']:.1f} us, p99 {f['cycle_us']['p99']:.1f} us. "
             f"The same with one DAQP call instead: median {f['daqp_cycle_us']['median']:.1f} us, "
             f"p99 {f['daqp_cycle_us']['p99']:.1f} us.", ""]
-    out += ["| obstacles | cycle median [us] | p99 [us] | x paper scene (3, same run) |",
-            "|---|---|---|---|"]
+    out += ["| problems | count | proxsuite median / p99 [us] | DAQP median / p99 [us] | "
+            "objective DAQP - proxsuite (min, max) | DAQP better / proxsuite better (> 1e-9) | "
+            "max violation proxsuite / DAQP |", "|---|---|---|---|---|---|---|"]
+    for name, r in res["solvers"].items():
+        if not r["problems"]:
+            out.append(f"| {name} | 0 | | | | | |")
+            continue
+        o = r["objective_daqp_minus_proxsuite"]
+        out.append(f"| {name} | {r['problems']} | {r['proxsuite_us']['median']:.1f} / "
+                   f"{r['proxsuite_us']['p99']:.1f} | {r['daqp_us']['median']:.1f} / "
+                   f"{r['daqp_us']['p99']:.1f} | {o['min']:.1e}, {o['max']:.1e} | "
+                   f"{r['daqp_better_by_more_than_1e-9']} / "
+                   f"{r['proxsuite_better_by_more_than_1e-9']} | "
+                   f"{r['max_violation_proxsuite']:.1e} / {r['max_violation_daqp']:.1e} |")
+    out += ["", "| obstacles | cycle median [us] | p99 [us] | distances median [us] | "
+            "x paper scene (3, same run) |", "|---|---|---|---|---|"]
     for r in sorted(res["scaling"], key=lambda r: r["obstacles"]):
         out.append(f"| {r['obstacles']} | {r['cycle_us']['median']:.1f} | "
-                   f"{r['cycle_us']['p99']:.1f} | {r['ratio_to_paper_scene']:.2f} |")
+                   f"{r['cycle_us']['p99']:.1f} | {r['distances_us']['median']:.1f} | "
+                   f"{r['ratio_to_paper_scene']:.2f} |")
     if "pink" in res:
         pk = res["pink"]
         out += ["", f"Pink {pk['pink_version']} side by side (same robot, capsules, spheres, "
@@ -258,6 +350,8 @@ def main(argv: list[str] | None = None) -> int:
     res["stacks"] = case_stacks(sc, reps)
     log("case 2: the Pinocchio + proxsuite floor")
     res["floor"] = case_floor(sc, reps)
+    log("case 2b: proxsuite and DAQP on the default stack's own problems")
+    res["solvers"] = case_solvers(sc, reps)
     if pink_case.available():
         log("case 3: Pink side by side")
         res["pink"] = pink_case.case_pink(sc, reps)

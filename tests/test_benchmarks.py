@@ -24,6 +24,8 @@ def test_quick_benchmark_writes_every_case(tmp_path):
                                                        "solve"))
         assert row["cycle_us"]["median"] > 0 and parts > 0
     assert res["floor"]["cycle_us"]["median"] > 0 and res["floor"]["daqp_cycle_us"]["median"] > 0
+    assert res["solvers"]["level1"]["problems"] > 0
+    assert res["solvers"]["level1"]["daqp_us"]["median"] > 0
     assert [row["obstacles"] for row in res["scaling"]] == [1, 10, 100, 3]
     assert res["recording"]["with_s"] > 0 and res["recording"]["without_s"] > 0
     assert "| qp (daqp) |" in (tmp_path / "bench.md").read_text()

@@ -138,26 +138,31 @@ class DaqpBackend:
     def __init__(self, eps_abs: float = 1e-9, iter_limit: int = 1000) -> None:
         self.primal_tol = max(eps_abs, 1e-12)
         self.iter_limit = iter_limit
-        self._fixed: dict[tuple[int, int, int], tuple[NDArray, NDArray]] = {}
+        self._fixed: dict[tuple[int, int, int], tuple[NDArray, NDArray, NDArray]] = {}
 
-    def _arrays(self, n: int, n_eq: int, n_in: int) -> tuple[NDArray, NDArray]:
-        """(sense (n + n_eq + n_in,), lower bounds of the inequality rows), made once."""
+    def _arrays(self, n: int, n_eq: int, n_in: int) -> tuple[NDArray, NDArray, NDArray]:
+        """(sense, upper bounds, lower bounds), each (n + n_eq + n_in,), made once per shape;
+        the bounds are filled in place every call (the inequality rows' lower bound stays
+        -BIG)."""
         key = (n, n_eq, n_in)
         out = self._fixed.get(key)
         if out is None:
-            sense = np.zeros(n + n_eq + n_in, dtype=np.int32)
+            m = n + n_eq + n_in
+            sense = np.zeros(m, dtype=np.int32)
             sense[n : n + n_eq] = self._EQUALITY
-            out = self._fixed[key] = (sense, np.full(n_in, -BIG))
+            out = self._fixed[key] = (sense, np.empty(m), np.full(m, -BIG))
         return out
 
     def solve(self, H, g, A, b, C, u, lb, ub, warm=True):  # type: ignore[no-untyped-def]
         n, n_eq, n_in = H.shape[0], A.shape[0], C.shape[0]
-        sense, lo_in = self._arrays(n, n_eq, n_in)
+        sense, bu, bl = self._arrays(n, n_eq, n_in)
+        bu[:n], bl[:n] = ub, lb  # the box: DAQP's simple bounds
         if n_eq:
             rows = np.vstack([A, C])
-            bu, bl = np.concatenate([ub, b, u]), np.concatenate([lb, b, lo_in])
+            bu[n : n + n_eq] = bl[n : n + n_eq] = b
         else:
-            rows, bu, bl = C, np.concatenate([ub, u]), np.concatenate([lb, lo_in])
+            rows = C
+        bu[n + n_eq :] = u
         x, _, flag, _ = daqp.solve(H, g, rows, bu, bl, sense, primal_tol=self.primal_tol,
                                    iter_limit=self.iter_limit)
         x = np.asarray(x, dtype=float)

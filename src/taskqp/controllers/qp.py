@@ -143,10 +143,12 @@ class QPController:
                     degraded = True  # keep the solution of the levels above
                     break
             else:
-                H, g = _normal_equations(A, b, self.eps)
-                x, level_ok = self._solve_first(H, g, G, h, lb, ub)
+                H, g, finite = _normal_equations(A, b, self.eps)
+                x, level_ok = (self._solve_first(H, g, G, h, lb, ub) if finite
+                               else (None, False))
                 if not level_ok:
-                    x, level_ok = self._softened(H, g, G, h, lb, ub)
+                    x, level_ok = (self._softened(H, g, G, h, lb, ub) if finite
+                                   else (None, False))
                     if not level_ok:
                         rung = 2
                         break
@@ -168,7 +170,7 @@ class QPController:
             x = self._unconstrained(H, g, G, h, lb, ub, 0.0)
             if x is not None:
                 return x, True
-        x, ok = self._solve(H, g, self._no_eq, self._no_b, G, h, lb, ub)
+        x, ok = self._solve(H, g, self._no_eq, self._no_b, G, h, lb, ub, checked=True)
         # try the closed form next cycle only if this cycle's optimum touched nothing
         self._free = ok and _inside(x, G, h, lb, ub, -self.relax)
         return x, ok
@@ -186,8 +188,10 @@ class QPController:
         self.shortcuts += 1
         return x
 
-    def _solve(self, H, g, Aeq, beq, G, h, lb, ub, warm=True):  # type: ignore[no-untyped-def]
-        if not _finite_rows(H, g, beq, beq):  # (Aeq: no level passes equalities any more)
+    def _solve(self, H, g, Aeq, beq, G, h, lb, ub, warm=True, checked=False
+               ):  # type: ignore[no-untyped-def]
+        """The backend's solve, never raising; ``checked``: H and g are known finite."""
+        if not checked and not _finite_rows(H, g, beq, beq):  # (no level passes equalities)
             return np.zeros(H.shape[0]), False
         try:
             x, ok = self.backend.solve(H, g, Aeq, beq, G, h, lb, ub, warm=warm)
@@ -245,11 +249,17 @@ class QPController:
 
 @kernel
 def _normal_equations(A, b, eps):  # type: ignore[no-untyped-def]
-    """H = A^T A + eps I (n, n) and g = -A^T b (n,) of min |A x - b|^2 + eps |x|^2."""
+    """H = A^T A + eps I (n, n) and g = -A^T b (n,) of min |A x - b|^2 + eps |x|^2, and
+    whether A and b are finite."""
+    finite = True
+    for x in A.flat:
+        finite = finite and math.isfinite(x)
+    for x in b:
+        finite = finite and math.isfinite(x)
     H = A.T @ A
     for i in range(H.shape[0]):
         H[i, i] += eps
-    return H, -(A.T @ b)
+    return H, -(A.T @ b), finite
 
 
 @kernel

@@ -89,12 +89,9 @@ class DynamicRepulsion:
             v = frame.J_ee @ frame.qdot_prev
         else:
             v = v_command
-        _, F = _field(frame.x_ee, v, S, grad, frame.field.center, float(self.beta),
-                      float(self.threshold), float(self.min_S), self.cutoff == "smooth")
-        dx = self.scale * F.sum(axis=0)
-        n = math.sqrt(float(dx @ dx))
-        if n > self.max_speed:
-            dx *= self.max_speed / n
+        dx = _adjustment(frame.x_ee, v, S, grad, frame.field.center, float(self.beta),
+                         float(self.threshold), float(self.min_S), self.cutoff == "smooth",
+                         float(self.scale), float(self.max_speed))
         frame.force = dx
         return dx
 
@@ -130,3 +127,19 @@ def _field(x, v, S, grad_S, centers, beta, threshold, min_S, smooth):  # type: i
             grad_cos = v[i] / (speed * dist) - cos * ri / (dist * dist)
             F[o, i] = a * grad_cos - b * grad_S[o, i]
     return U, F
+
+
+@kernel
+def _adjustment(x, v, S, grad_S, centers, beta, threshold, min_S, smooth, scale, max_speed
+                ):  # type: ignore[no-untyped-def]
+    """Delta x_adj = scale * sum of F over obstacles (3,), capped at max_speed [m/s]."""
+    _, F = _field(x, v, S, grad_S, centers, beta, threshold, min_S, smooth)
+    dx = np.zeros(3)
+    for o in range(F.shape[0]):
+        for i in range(3):
+            dx[i] += scale * F[o, i]
+    n = math.sqrt(dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2])
+    if n > max_speed:
+        for i in range(3):
+            dx[i] *= max_speed / n
+    return dx
