@@ -191,10 +191,10 @@ def case_solvers(sc: taskqp.Scenario, reps: int) -> dict:
         level1.append((H.copy(), g.copy(), G.copy(), h.copy(), lb.copy(), ub.copy()))
         return orig_first(self, H, g, G, h, lb, ub)
 
-    def solve(self, H, g, Aeq, beq, G, h, lb, ub, warm=True):  # type: ignore[no-untyped-def]
+    def solve(self, H, g, Aeq, beq, G, h, lb, ub, warm=True, **kw):  # type: ignore[no-untyped-def]
         if not warm:
             lower.append((H.copy(), g.copy(), G.copy(), h.copy(), lb.copy(), ub.copy()))
-        return orig_solve(self, H, g, Aeq, beq, G, h, lb, ub, warm)
+        return orig_solve(self, H, g, Aeq, beq, G, h, lb, ub, warm, **kw)
 
     qp_module.QPController._solve_first = first
     qp_module.QPController._solve = solve
