@@ -51,16 +51,20 @@ def warm_up(scenario: Any, stack: Any, say: bool = True) -> float:
 
 
 def main() -> int:
-    """Compile every kernel the shipped stacks and scenarios use (dev.py runs this after
-    installing, so that the first run does not)."""
+    """Compile every kernel the shipped stacks and scenarios use: each stack runs each
+    scenario once, so that paths a first cycle does not take (a lower level that needs the
+    solver, the hyperquadric search) are compiled too. dev.py runs this after installing,
+    so that no run compiles in the middle of its loop."""
     import sys
+    import time
 
     from .config import available, load_scenario, load_stack
+    from .simulate import simulate
 
-    total = 0.0
+    t0 = time.perf_counter()
     for scenario in available("scenarios"):
         sc = load_scenario(scenario)
         for name in available("tasks"):
-            total += warm_up(sc, load_stack(name, sc), say=False)
-    print(f"taskqp: kernels ready ({total:.1f} s)", file=sys.stderr)
+            simulate(sc, load_stack(name, sc), compute_metrics=False)
+    print(f"taskqp: kernels ready ({time.perf_counter() - t0:.1f} s)", file=sys.stderr)
     return 0

@@ -12,6 +12,7 @@ q_dot = J^+ (xd_dot + K_e e) + (J0 N)^+ (x_c - J0 J^+ xd_dot).
 
 from __future__ import annotations
 
+import math
 from typing import Literal, Sequence
 
 import numpy as np
@@ -48,13 +49,15 @@ class ProjectionController:
         self.last_ok = True
         self.last_degraded = False
         self.solver = "pinv"
+        self._start: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
 
     def solve(self, frame: Frame) -> NDArray[np.float64]:
         """q_dot (nv,) [rad/s]."""
         nv = frame.robot.nv
-        qdot = np.zeros(nv)
-        qdot_ff = np.zeros(nv)
-        P = np.eye(nv)
+        if self._start is None or len(self._start[0]) != nv:  # read-only: _project makes new
+            self._start = (np.zeros(nv), np.eye(nv))
+        qdot = qdot_ff = self._start[0]
+        P = self._start[1]
         first = True
         feedforward = self.compensation == "feedforward"
         for level in self.levels:
@@ -62,13 +65,12 @@ class ProjectionController:
             A, b, b_ff, _ = stack_level(level, frame, regularizers=False)
             if A.shape[0] == 0:
                 continue
-            qdot, qdot_ff, P = _project(np.ascontiguousarray(A, dtype=np.float64), b, b_ff, P,
-                                        qdot, qdot_ff, 0.0 if first else self.damping,
-                                        self.rcond, feedforward)
+            qdot, qdot_ff, P = _project(A, b, b_ff, P, qdot, qdot_ff,
+                                        0.0 if first else self.damping, self.rcond, feedforward)
             first = False
-        self.last_ok = bool(np.all(np.isfinite(qdot)))
-        if not self.last_ok:  # NaN or inf from any task: stand still rather than integrate it
-            return np.zeros(nv)
+        self.last_ok = math.isfinite(float(qdot @ qdot))
+        if not self.last_ok or qdot is self._start[0]:  # NaN or inf from a task, or no rows:
+            return np.zeros(nv)  # stand still (a new array: the caller may keep it)
         return qdot
 
 

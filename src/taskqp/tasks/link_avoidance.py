@@ -73,9 +73,10 @@ class LinkAvoidance(Task):
         if li < 0 or not self.active(S):
             return TaskTerm.empty(frame.robot.nv)
         g = frame.pairs.grad[li, oi]
-        n: NDArray[np.float64] = g / max(float(np.linalg.norm(g)), 1e-12)
-        x0_dot = self.speed(S) * n  # eq. 23
+        # eq. 23: speed(S) along n = grad S / |grad S|
+        x0_dot: NDArray[np.float64] = g * (self.speed(S) / max(math.sqrt(float(g @ g)), 1e-12))
         if self.repulsion is not None:
             x0_dot = x0_dot + self.repulsion.adjustment(frame, frame.ee_command)  # eq. 20
-        J0 = frame.pair_jacobian(np.array([li]), np.array([oi]))[0]  # eq. 13
+        lam = float(frame.pairs.lam[li, oi])
+        J0 = (1.0 - lam) * frame.J_a[li] + lam * frame.J_b[li]  # eq. 13, lambda* held fixed
         return TaskTerm(J0, x0_dot)
