@@ -32,7 +32,6 @@ from numpy.typing import NDArray
 from ..errors import SolverNotFound
 
 BIG = 1e20  #: "no bound": the bounds the controller passes are finite, inf becomes +-BIG
-_INF = BIG
 
 # qpsolvers converts dense matrices for sparse solvers (osqp) and says so on every call; the
 # problems here are 7-dimensional and dense by nature, so the note is noise for our users.
@@ -80,7 +79,7 @@ class ProxqpBackend:
     def _l_in(self, n_in: int) -> NDArray[np.float64]:
         l_in = self._lower.get(n_in)
         if l_in is None:
-            l_in = self._lower[n_in] = np.full(n_in, -_INF)
+            l_in = self._lower[n_in] = np.full(n_in, -BIG)
         return l_in
 
     def _new_qp(self, n: int, n_eq: int, n_in: int, warm: bool) -> proxsuite.proxqp.dense.QP:
@@ -190,7 +189,7 @@ class QpsolversBackend:
             kw.update(G=C, h=u)
         try:
             x = qpsolvers.solve_qp(
-                H, g, lb=np.maximum(lb, -_INF), ub=np.minimum(ub, _INF), solver=self.name,
+                H, g, lb=np.maximum(lb, -BIG), ub=np.minimum(ub, BIG), solver=self.name,
                 **kw, **self._opts,
             )
         except Exception:  # solvers raise on numerical trouble: count it as a failed cycle

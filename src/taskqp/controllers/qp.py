@@ -74,7 +74,7 @@ class QPController:
         self.slack_weight = slack_weight
         self.relax = relax
         self._nv = -1  # what the per-robot constants below were made for
-        self._below: dict[int, NDArray[np.float64]] = {}  # eps * I per null-space size
+        self._below: dict[int, NDArray[np.float64]] = {}  # a free box (+BIG) per null-space size
         self._free = False  # whether last cycle's level 1 met every constraint unconstrained
         self.last_ok = True
         self.last_degraded = False

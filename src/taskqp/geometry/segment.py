@@ -177,6 +177,22 @@ def _minimiser(N, U, h, e, quadric, bisection_steps, newton_steps):  # type: ign
 
 
 @kernel
+def _local(R, x, y, z):  # type: ignore[no-untyped-def]
+    """R^T (x, y, z): a world vector in the obstacle frame."""
+    return (R[0, 0] * x + R[1, 0] * y + R[2, 0] * z,
+            R[0, 1] * x + R[1, 1] * y + R[2, 1] * z,
+            R[0, 2] * x + R[1, 2] * y + R[2, 2] * z)
+
+
+@kernel
+def _world(R, x, y, z):  # type: ignore[no-untyped-def]
+    """R (x, y, z): an obstacle-frame vector in the world frame."""
+    return (R[0, 0] * x + R[0, 1] * y + R[0, 2] * z,
+            R[1, 0] * x + R[1, 1] * y + R[1, 2] * z,
+            R[2, 0] * x + R[2, 1] * y + R[2, 2] * z)
+
+
+@kernel
 def _pairs(a, b, center, rotation, aligned, H, W, expo, quadric, bisection_steps, newton_steps
            ):  # type: ignore[no-untyped-def]
     """S (L, O), lambda* (L, O), closest point (L, O, 3) and dS/dx there (L, O, 3).
@@ -198,12 +214,8 @@ def _pairs(a, b, center, rotation, aligned, H, W, expo, quadric, bisection_steps
             n0, n1, n2 = a[li, 0] - c0, a[li, 1] - c1, a[li, 2] - c2
             v0, v1, v2 = b[li, 0] - a[li, 0], b[li, 1] - a[li, 1], b[li, 2] - a[li, 2]
             if not aligned[o]:
-                n0, n1, n2 = (R[0, 0] * n0 + R[1, 0] * n1 + R[2, 0] * n2,
-                              R[0, 1] * n0 + R[1, 1] * n1 + R[2, 1] * n2,
-                              R[0, 2] * n0 + R[1, 2] * n1 + R[2, 2] * n2)
-                v0, v1, v2 = (R[0, 0] * v0 + R[1, 0] * v1 + R[2, 0] * v2,
-                              R[0, 1] * v0 + R[1, 1] * v1 + R[2, 1] * v2,
-                              R[0, 2] * v0 + R[1, 2] * v1 + R[2, 2] * v2)
+                n0, n1, n2 = _local(R, n0, n1, n2)
+                v0, v1, v2 = _local(R, v0, v1, v2)
             if quadric[o]:  # closed form (eqs. 5-8) and eq. 2, in scalars
                 w0, w1, w2 = W[li, o, 0], W[li, o, 1], W[li, o, 2]
                 den = w0 * v0 * v0 + w1 * v1 * v1 + w2 * v2 * v2
@@ -223,12 +235,8 @@ def _pairs(a, b, center, rotation, aligned, H, W, expo, quadric, bisection_steps
                 g0, g1, g2 = g[0], g[1], g[2]
             lam[li, o] = t
             if not aligned[o]:  # back to the world frame
-                u0, u1, u2 = (R[0, 0] * u0 + R[0, 1] * u1 + R[0, 2] * u2,
-                              R[1, 0] * u0 + R[1, 1] * u1 + R[1, 2] * u2,
-                              R[2, 0] * u0 + R[2, 1] * u1 + R[2, 2] * u2)
-                g0, g1, g2 = (R[0, 0] * g0 + R[0, 1] * g1 + R[0, 2] * g2,
-                              R[1, 0] * g0 + R[1, 1] * g1 + R[1, 2] * g2,
-                              R[2, 0] * g0 + R[2, 1] * g1 + R[2, 2] * g2)
+                u0, u1, u2 = _world(R, u0, u1, u2)
+                g0, g1, g2 = _world(R, g0, g1, g2)
             point[li, o, 0], point[li, o, 1], point[li, o, 2] = u0 + c0, u1 + c1, u2 + c2
             grad[li, o, 0], grad[li, o, 1], grad[li, o, 2] = g0, g1, g2
     return S, lam, point, grad
@@ -249,9 +257,7 @@ def _points(x, center, rotation, aligned, h_link, w_link, expo, quadric
         for p in range(P):
             u0, u1, u2 = x[p, 0] - center[o, 0], x[p, 1] - center[o, 1], x[p, 2] - center[o, 2]
             if not aligned[o]:
-                u0, u1, u2 = (R[0, 0] * u0 + R[1, 0] * u1 + R[2, 0] * u2,
-                              R[0, 1] * u0 + R[1, 1] * u1 + R[2, 1] * u2,
-                              R[0, 2] * u0 + R[1, 2] * u1 + R[2, 2] * u2)
+                u0, u1, u2 = _local(R, u0, u1, u2)
             if quadric[o]:  # eq. 2
                 w0, w1, w2 = w_link[o, 0], w_link[o, 1], w_link[o, 2]
                 S[p, o] = w0 * u0 * u0 + w1 * u1 * u1 + w2 * u2 * u2 - 1.0
@@ -261,8 +267,6 @@ def _points(x, center, rotation, aligned, h_link, w_link, expo, quadric
                 S[p, o] = _value(u, h_link[o], expo[o], False, g)
                 g0, g1, g2 = g[0], g[1], g[2]
             if not aligned[o]:
-                g0, g1, g2 = (R[0, 0] * g0 + R[0, 1] * g1 + R[0, 2] * g2,
-                              R[1, 0] * g0 + R[1, 1] * g1 + R[1, 2] * g2,
-                              R[2, 0] * g0 + R[2, 1] * g1 + R[2, 2] * g2)
+                g0, g1, g2 = _world(R, g0, g1, g2)
             grad[p, o, 0], grad[p, o, 1], grad[p, o, 2] = g0, g1, g2
     return S, grad
