@@ -36,7 +36,7 @@ def _ensure_env() -> None:
     pip = [str(BIN / "python"), "-m", "pip", "--disable-pip-version-check", "-q"]
     subprocess.run([*pip, "install", "-e", f"{ROOT}[test,bench]"], check=True)
     print("dev.py: compiling taskqp's per-cycle kernels (once, about half a minute)", flush=True)
-    subprocess.run([str(BIN / "python"), "-c", "from taskqp.jit import main; main()"],
+    subprocess.run([str(BIN / "python"), "-c", "from taskqp.app.warmup import main; main()"],
                    check=True, cwd=ROOT)
     STAMP.write_text(digest)
 

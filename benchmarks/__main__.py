@@ -22,7 +22,7 @@ import pinocchio as pin
 import proxsuite
 
 import taskqp
-from taskqp.recording import Recorder
+from taskqp.app.recording import Recorder
 
 from . import pink_case
 from .timing import run_instrumented, stats_us

@@ -11,7 +11,7 @@ distances (d_min = 0) instead of the pseudo-distance, and its limits are Pink's 
 (configuration and velocity). Pink's start is the paper's q0 clipped into the joint limits
 (the paper's q0 lies 4.9e-6 rad beyond joint 6's, and Pink refuses to start there). Timed per
 cycle: Pink's ``Configuration.update`` (kinematics, Jacobians, collision distances) plus
-``solve_ik``; taskqp's ``Frame.update`` plus the controller.
+``solve_ik``; taskqp's ``Controller.step``.
 """
 
 from __future__ import annotations

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -11,29 +12,58 @@ from numpy.typing import NDArray
 
 import taskqp
 from taskqp.constraints import Constraint
-from taskqp.controllers import ProjectionController, QPController, make_backend
-from taskqp.frame import Frame
-from taskqp.tasks import Task, TaskTerm
+from taskqp.state import CycleState
+from taskqp.tasks import DynamicRepulsion, Task, TaskTerm
 
 clock = time.perf_counter
 
 
 class Clock:
-    """Accumulates the time spent in wrapped calls during one cycle."""
+    """Time spent in each stage during one cycle. Kinematics and distances are computed when a
+    task or constraint first asks for them, so their time is taken out of the assembly that
+    triggered them (``depth`` says whether a task or constraint is running)."""
 
     def __init__(self) -> None:
-        self.elapsed = 0.0
+        self.kin = self.dis = self.asm = 0.0
+        self.depth = 0
+
+    def reset(self) -> None:
+        self.kin = self.dis = self.asm = 0.0
+
+
+def _timed_stage(fn, acc: Clock, stage: str):  # type: ignore[no-untyped-def]
+    def wrapped(*a, **kw):  # type: ignore[no-untyped-def]
+        t0 = clock()
+        out = fn(*a, **kw)
+        d = clock() - t0
+        setattr(acc, stage, getattr(acc, stage) + d)
+        if acc.depth:
+            acc.asm -= d
+        return out
+    return wrapped
 
 
 class TimedTask(Task):
+    """A task's compute() with a clock around it (the rows are the inner task's)."""
+
     def __init__(self, inner: Task, acc: Clock) -> None:
         self.inner, self.acc = inner, acc
         self.weight, self.regularizer = inner.weight, inner.regularizer
+        self.trusted = True
 
-    def compute(self, frame: Frame) -> TaskTerm:
+    def compute_error(self, state):  # type: ignore[no-untyped-def]
+        return self.inner.compute_error(state)
+
+    def compute_jacobian(self, state):  # type: ignore[no-untyped-def]
+        return self.inner.compute_jacobian(state)
+
+    def compute(self, state: CycleState) -> TaskTerm:
+        acc = self.acc
+        acc.depth += 1
         t0 = clock()
-        out = self.inner.compute(frame)
-        self.acc.elapsed += clock() - t0
+        out = self.inner.compute(state)
+        acc.asm += clock() - t0
+        acc.depth -= 1
         return out
 
 
@@ -44,23 +74,27 @@ class TimedConstraint(Constraint):
 
     def __init__(self, inner: Constraint, acc: Clock) -> None:
         self.inner, self.acc = inner, acc
-
-    def max_rows(self, frame: Frame) -> int:
-        return self.inner.max_rows(frame)
+        self.trusted = True
 
 
-def _timed_rows(self: TimedConstraint, frame: Frame):  # type: ignore[no-untyped-def]
+def _timed_rows(self: TimedConstraint, state: CycleState):  # type: ignore[no-untyped-def]
+    acc = self.acc
+    acc.depth += 1
     t0 = clock()
-    out = self.inner.rows(frame)
-    self.acc.elapsed += clock() - t0
+    out = self.inner.rows(state)
+    acc.asm += clock() - t0
+    acc.depth -= 1
     return out
 
 
-def _timed_box(self: TimedConstraint, frame: Frame, lb: NDArray[np.float64],
+def _timed_box(self: TimedConstraint, state: CycleState, lb: NDArray[np.float64],
                ub: NDArray[np.float64]) -> None:
+    acc = self.acc
+    acc.depth += 1
     t0 = clock()
-    self.inner.box(frame, lb, ub)
-    self.acc.elapsed += clock() - t0
+    self.inner.box(state, lb, ub)
+    acc.asm += clock() - t0
+    acc.depth -= 1
 
 
 def timed_constraint(inner: Constraint, acc: Clock) -> TimedConstraint:
@@ -88,48 +122,45 @@ class Breakdown:
         return self.kinematics + self.distances + self.assembly + self.solve
 
 
-def instrumented_controller(stack: taskqp.Stack, acc: Clock):  # type: ignore[no-untyped-def]
+def instrumented_controller(sc: taskqp.Scenario, stack: taskqp.Stack, acc: Clock
+                            ) -> taskqp.Controller:
+    """A Controller of the same stack whose tasks, constraints, kinematics and distances
+    report their time to ``acc``."""
     levels = [[TimedTask(t, acc) for t in lv] for lv in stack.levels]
-    if stack.mode == "projection":
-        return ProjectionController(levels, stack.damping, stack.compensation)
     cons = [timed_constraint(c, acc) for c in stack.constraints]
-    return QPController(levels, cons, make_backend(stack.solver, stack.tolerance),
-                        stack.regularization)
+    timed = dataclasses.replace(stack, levels=levels, constraints=cons)
+    ctrl = taskqp.Controller(timed, sc.robot, taskqp.World(sc.obstacles), sc.dt)
+    st = ctrl.state
+    st._kinematics = _timed_stage(st._kinematics, acc, "kin")  # type: ignore[method-assign]
+    st.field.evaluate = _timed_stage(st.field.evaluate, acc, "dis")  # type: ignore[method-assign]
+    st.field.at_points = _timed_stage(st.field.at_points, acc, "dis")  # type: ignore[method-assign]
+    # the stack's repulsive fields are those of the inner tasks: the controller reports them
+    ctrl._fields = [c for c in stack.components() if isinstance(c, DynamicRepulsion)]
+    return ctrl
 
 
 def run_instrumented(sc: taskqp.Scenario, stack: taskqp.Stack, keep_states: bool = False
                      ) -> Breakdown:
-    """The simulate() loop with a clock around each stage (kinematics, distances, task and
-    constraint evaluation = assembly, and the rest of the controller and the output guard =
-    solve)."""
+    """The simulate() loop (Controller.step, then integrate) with each step split into
+    kinematics, distances, task and constraint evaluation (= assembly), and the rest (the
+    controller's own work, the solver and the output guard = solve)."""
     T, dt = sc.steps, sc.dt
-    frame = Frame(sc.robot, sc.obstacles, sc.reference, dt)
     acc = Clock()
-    ctrl = instrumented_controller(stack, acc)
-    guard = stack.guard  # part of every cycle, counted in "solve"
+    ctrl = instrumented_controller(sc, stack, acc)
     kin, dis, asm, sol = (np.zeros(T) for _ in range(4))
     q = sc.q0.copy()
     model = sc.robot.model
+    ref = sc.reference
     states = []
     for k in range(T):
         t = k * dt
         if keep_states:
             states.append((q.copy(), t))
-        acc.elapsed = 0.0
-        t0 = clock()
-        frame.update_kinematics(q, t)
-        t1 = clock()
-        frame.update_distances()
-        t2 = clock()
-        qdot = ctrl.solve(frame)
-        if guard is not None:
-            qdot, _ = guard.apply(frame, qdot)
-        t3 = clock()
-        kin[k], dis[k] = t1 - t0, t2 - t1
-        asm[k] = acc.elapsed
-        sol[k] = (t3 - t2) - acc.elapsed
-        frame.qdot_prev = qdot
-        q = pin.integrate(model, q, qdot * dt)
+        acc.reset()
+        res = ctrl.step(q, t, ref)
+        kin[k], dis[k], asm[k] = acc.kin, acc.dis, acc.asm
+        sol[k] = res.time - acc.kin - acc.dis - acc.asm
+        q = pin.integrate(model, q, res.qdot * dt)
     return Breakdown(kin, dis, asm, sol, states)
 
 

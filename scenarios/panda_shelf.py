@@ -23,5 +23,4 @@ def scenario() -> Scenario:
         reference=Circle(center=(0.407, 0.0, 0.487), radius=0.1, period=4.0, theta0=np.pi),
         dt=0.001,
         duration=4.0,
-        threshold=3.0,
     )

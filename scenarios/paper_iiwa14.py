@@ -22,5 +22,4 @@ def scenario() -> Scenario:
         reference=Circle(center=(0.2, 0.3, 0.6), radius=0.1, period=3.0, timing="smooth"),
         dt=0.001,
         duration=3.0,
-        threshold=3.0,  # d_pm
     )

@@ -12,10 +12,15 @@ from taskqp.constraints import (JointAccelerationLimits, JointPositionLimits,
 from taskqp.tasks import AdaptiveGain, Damping, DynamicRepulsion, Posture, Tracking
 
 
+# the warning zone: the paper's d_pm read as a bound on S (S = 3 is a 0.06 m clearance
+# between its spheres and links; docs/paper-notes.md). A controller setting, not the world's.
+D_PM = 3.0
+
+
 def stack(scenario):
     tracking = Tracking(
         gain=AdaptiveGain(k=(400, 400, 400), k0=(50, 50, 50)),  # K_e = diag(50 + 400|e|) 1/s
-        repulsion=DynamicRepulsion(beta=2.0, scale=0.05, threshold=scenario.threshold),
+        repulsion=DynamicRepulsion(beta=2.0, scale=0.05, threshold=D_PM),
     )
     return Stack(
         mode="qp",
@@ -25,7 +30,7 @@ def stack(scenario):
             [Posture(target="initial", gain=1.0)],
         ],
         constraints=[
-            PseudoDistance(bound=0.2, activation=scenario.threshold, gain=50.0),  # S >= 0.2
+            PseudoDistance(bound=0.2, activation=D_PM, gain=50.0),  # S >= 0.2
             JointPositionLimits(gain=20.0),
             JointVelocityLimits(),
             JointAccelerationLimits(a_max=50.0),  # rad/s^2

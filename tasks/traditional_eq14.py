@@ -10,12 +10,17 @@ from taskqp import Stack
 from taskqp.tasks import ConstantGain, LinkAvoidance, Tracking
 
 
+# the warning zone: the paper's d_pm read as a bound on S (S = 3 is a 0.06 m clearance
+# between its spheres and links; docs/paper-notes.md). A controller setting, not the world's.
+D_PM = 3.0
+
+
 def stack(scenario):
     return Stack(
         mode="projection",
         guard=None,  # the paper ignores joint limits: reproduce it without the output guard
         levels=[
             [Tracking(gain=ConstantGain(0.0))],  # x_dot = xd_dot
-            [LinkAvoidance(threshold=scenario.threshold, v_max=0.1)],  # x0_dot, eq. 23
+            [LinkAvoidance(threshold=D_PM, v_max=0.1)],  # x0_dot, eq. 23
         ],
     )

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import taskqp
-from taskqp.frame import Frame
+from taskqp.state import CycleState
 
 Q0 = np.array([-0.1639, 0.7263, 1.2648, 2.0117, -0.8201, -2.0944, -1.4991])
 
@@ -14,10 +14,21 @@ def paper():
     return taskqp.load_scenario("paper_iiwa14")
 
 
+def state_at(sc, q, t=0.0, qdot_prev=None, q_start=None, world=None, qdot=None):
+    """A cycle state of scenario ``sc`` at (q, t), its target from the scenario's reference."""
+    robot = sc.robot
+    s = CycleState(robot, world if world is not None else taskqp.World(sc.obstacles), sc.dt)
+    q = np.array(q, dtype=float)
+    s.begin(q, t, np.zeros(robot.nv) if qdot_prev is None else np.asarray(qdot_prev, float),
+            q.copy() if q_start is None else np.asarray(q_start, float), qdot)
+    x_d, xd_dot = sc.reference(t)
+    s.set_target(x_d, xd_dot)
+    return s
+
+
 @pytest.fixture
-def frame(paper):
-    f = Frame(paper.robot, paper.obstacles, paper.reference, paper.dt)
-    return f.update(paper.q0, 0.0)
+def state(paper):
+    return state_at(paper, paper.q0, 0.0)
 
 
 def random_q(robot, rng, n):
@@ -26,18 +37,24 @@ def random_q(robot, rng, n):
     return lo + (hi - lo) * rng.random((n, robot.nq))
 
 
-def well_conditioned_frames(paper, n, seed=11):
-    """Frames whose closest link point is off the last link and whose J0 N has full rank
+def closest_jacobian(s):
+    """J0 (3, nv) of the closest material point, lambda* fixed."""
+    li, oi, _ = s.closest_pair()
+    lam = s.pairs.lam[li, oi]
+    return (1.0 - lam) * s.J_a[li] + lam * s.J_b[li]
+
+
+def well_conditioned_states(paper, n, seed=11):
+    """States whose closest link point is off the last link and whose J0 N has full rank
     (sigma_min > 0.05), so that the pseudo-inverses of eq. 14 are unambiguous."""
     rng = np.random.default_rng(seed)
     out = []
     while len(out) < n:
-        f = Frame(paper.robot, paper.obstacles, paper.reference, paper.dt)
         q = paper.q0 + rng.uniform(-0.4, 0.4, 7)
-        f.update(q, float(rng.uniform(0.2, 2.8)))
-        li, oi, _ = f.closest_pair()
-        J0 = f.pair_jacobian(np.array([li]), np.array([oi]))[0]
-        N = np.eye(7) - np.linalg.pinv(f.J_ee) @ f.J_ee
+        s = state_at(paper, q, float(rng.uniform(0.2, 2.8)))
+        li, oi, _ = s.closest_pair()
+        J0 = closest_jacobian(s)
+        N = np.eye(7) - np.linalg.pinv(s.J_ee) @ s.J_ee
         if li < 3 and np.linalg.svd(J0 @ N, compute_uv=False).min() > 0.05:
-            out.append(f)
+            out.append(s)
     return out

@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def taskqp(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "taskqp.cli", *args], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "taskqp.app.cli", *args], capture_output=True,
                           text=True, cwd=cwd or ROOT, timeout=600)
 
 
@@ -88,7 +88,7 @@ def test_signal_mid_run_keeps_recording_and_metrics(tmp_path, sig):
     import signal
     import time
 
-    proc = subprocess.Popen([sys.executable, "-m", "taskqp.cli", "run", "--duration", "120",
+    proc = subprocess.Popen([sys.executable, "-m", "taskqp.app.cli", "run", "--duration", "120",
                              "--out", str(tmp_path)], cwd=ROOT, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     time.sleep(6.0)  # imports, model loading, then a few thousand cycles

@@ -9,13 +9,14 @@ from hypothesis import strategies as st
 
 import taskqp
 from taskqp import OutputGuard
-from taskqp.frame import Frame
+
+from .conftest import state_at
 
 A_MAX = 50.0
 
 
-class FakeFrame:
-    """The three things the guard reads from a frame (plus robot and dt)."""
+class FakeState:
+    """The things the guard reads from a cycle state: robot, dt, q and the previous command."""
 
     def __init__(self, robot, dt, q, qdot_prev):
         self.robot, self.dt, self.q, self.qdot_prev = robot, dt, q, qdot_prev
@@ -41,7 +42,7 @@ def test_every_output_is_within_the_limits(s, prev, cmd, dt):
     q = lo + np.array(s) * (hi - lo)  # a little beyond the limits too
     prev = np.array(prev) * v
     g = OutputGuard(a_max=A_MAX)
-    out, corr = g.apply(FakeFrame(ROBOT, dt, q, prev), np.array(cmd))
+    out, corr = g.apply(FakeState(ROBOT, dt, q, prev), np.array(cmd))
     assert np.all(np.isfinite(out)) and corr >= 0
     assert np.all(np.abs(out) <= v + 1e-12)
     q1 = q + out * dt
@@ -50,7 +51,7 @@ def test_every_output_is_within_the_limits(s, prev, cmd, dt):
     # beyond a limit: not farther out
     assert np.all(out[q > hi] <= 1e-12) and np.all(out[q < lo] >= -1e-12)
     # the acceleration limit holds wherever it does not conflict with position and speed
-    lo_b, hi_b = g.bounds(FakeFrame(ROBOT, dt, q, prev))
+    lo_b, hi_b = g.bounds(FakeState(ROBOT, dt, q, prev))
     acc_ok = np.abs(out - prev) <= A_MAX * dt + 1e-9
     assert np.all(acc_ok | (lo_b == hi_b))
 
@@ -65,7 +66,7 @@ def test_a_joint_sent_at_full_speed_into_its_limit_brakes_in_time():
     prev = np.zeros(7)
     cmd = ROBOT.v_max.copy()
     for _ in range(3000):
-        out, _ = g.apply(FakeFrame(ROBOT, dt, q, prev), cmd)
+        out, _ = g.apply(FakeState(ROBOT, dt, q, prev), cmd)
         assert np.all(np.abs(out - prev) <= A_MAX * dt + 1e-9)
         q = q + out * dt
         prev = out
@@ -88,8 +89,7 @@ def test_guard_keeps_a_projection_stack_within_the_limits(paper):
 
 
 def test_a_non_finite_command_becomes_a_finite_one(paper):
-    frame = Frame(paper.robot, paper.obstacles, paper.reference, paper.dt).update(paper.q0, 0.0)
-    out, corr = OutputGuard().apply(frame, np.full(7, np.nan))
+    out, corr = OutputGuard().apply(state_at(paper, paper.q0), np.full(7, np.nan))
     assert np.all(np.isfinite(out)) and corr == np.inf
 
 

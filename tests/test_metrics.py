@@ -6,8 +6,8 @@ import numpy as np
 
 import taskqp
 from taskqp import Stack
-from taskqp.metrics import compute_metrics, fine_clearance, intervals
-from taskqp.simulate import Result
+from taskqp.app.metrics import compute_metrics, fine_clearance, intervals
+from taskqp.app.result import Result
 from taskqp.tasks import ConstantGain, Tracking
 
 
@@ -18,7 +18,7 @@ def _result(sc, qs, dt):
                                  name="synthetic"),
         t=np.arange(T + 1) * dt, q=qs, qdot=np.diff(qs, axis=0) / dt,
         x_ee=np.array([sc.robot.ee_position(q) for q in qs]), x_d=np.zeros((T + 1, 3)),
-        S_min=np.full((T + 1, len(sc.obstacles)), 10.0), force=np.zeros((T, 3)),
+        S_min=np.full((T + 1, len(sc.obstacles)), 10.0), repulsion=np.zeros((T, 3)),
         cycle_time=np.full(T, 1e-5), solve_time=np.full(T, 5e-6), ok=np.ones(T, bool), degraded=np.zeros(T, bool))
 
 

@@ -7,7 +7,7 @@ import os
 import pytest
 
 from taskqp.errors import ConfigError
-from taskqp.pool import run_all
+from taskqp.app.pool import run_all
 
 
 def square_and_pid(x: int) -> tuple[int, int]:

@@ -10,7 +10,7 @@ import numpy as np
 import rerun.chunk as rc
 
 import taskqp
-from taskqp.recording import ARM_EVERY, record
+from taskqp.app.recording import ARM_EVERY, record
 
 
 def test_recording_has_entities_and_rows(tmp_path):
@@ -28,8 +28,8 @@ def test_recording_has_entities_and_rows(tmp_path):
             rows[ch.entity_path] += ch.num_rows
     T = sc.steps
     for e in ["/plots/tracking_error", "/plots/pseudo_distance", "/plots/joints",
-              "/plots/force", "/plots/cycle_time_us", "/world/ee", "/world/ee_desired",
-              "/world/force"]:
+              "/plots/repulsion", "/plots/cycle_time_us", "/world/ee", "/world/ee_desired",
+              "/world/repulsion"]:
         assert rows[e] == T, e
     assert rows["/world/arm"] == len(range(0, T, ARM_EVERY))
     assert {"/world/obstacles", "/world/reference"} <= static

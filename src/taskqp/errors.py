@@ -49,3 +49,12 @@ class SolverNotFound(TaskqpError, LookupError):
         super().__init__(
             f"solver = {name!r}: not installed; available: {', '.join(available)}"
         )
+
+
+class OutputError(TaskqpError, ValueError):
+    """A task or constraint returned something of the wrong shape: a programming error in
+    that class, reported once, with the shape it returned and the shape expected."""
+
+    def __init__(self, owner: str, what: str, got: object, expected: str) -> None:
+        self.owner, self.what, self.got, self.expected = owner, what, got, expected
+        super().__init__(f"{owner}.{what} returned {got}: expected {expected}")

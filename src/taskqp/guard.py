@@ -22,14 +22,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import ConfigError
-from .frame import Frame
-from .jit import kernel
+from .kernels import kernel
+
+if TYPE_CHECKING:
+    from .state import CycleState
 
 
 @dataclass
@@ -58,33 +60,33 @@ class OutputGuard:
                 raise ConfigError("OutputGuard.a_max", self.a_max,
                                   "positive accelerations [rad/s^2] or None")
 
-    def _constants(self, frame: Frame) -> tuple[Any, ...]:
+    def _constants(self, state: CycleState) -> tuple[Any, ...]:
         """What depends only on the robot and dt, computed once per (robot, dt)."""
-        key = (id(frame.robot), frame.dt)
+        key = (id(state.robot), state.dt)
         if self._key != key:
-            r = frame.robot
+            r = state.robot
             a = np.zeros(r.nv) if self.a_max is None else np.broadcast_to(
                 np.asarray(self.a_max, dtype=float), (r.nv,)).copy()
             self._const = (np.ascontiguousarray(r.q_upper, dtype=float),
                            np.ascontiguousarray(r.q_lower, dtype=float),
                            self.velocity_scale * np.asarray(r.v_max, dtype=float), a,
-                           self.a_max is not None, float(frame.dt))
+                           self.a_max is not None, float(state.dt))
             self._key = key
         return self._const
 
-    def bounds(self, frame: Frame) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    def bounds(self, state: CycleState) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """(lb, ub) (nv,) [rad/s]: the admissible commands of this cycle."""
-        q_hi, q_lo, v, a, has_a, dt = self._constants(frame)
+        q_hi, q_lo, v, a, has_a, dt = self._constants(state)
         lo, hi = np.empty(len(v)), np.empty(len(v))
-        _bounds(np.asarray(frame.q, dtype=float), np.asarray(frame.qdot_prev, dtype=float),
+        _bounds(np.asarray(state.q, dtype=float), np.asarray(state.qdot_prev, dtype=float),
                 q_hi, q_lo, v, a, has_a, dt, lo, hi)
         return lo, hi
 
-    def apply(self, frame: Frame, qdot: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
+    def apply(self, state: CycleState, qdot: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
         """(the guarded command (nv,) [rad/s], the size of the correction [rad/s])."""
-        q_hi, q_lo, v, a, has_a, dt = self._constants(frame)
+        q_hi, q_lo, v, a, has_a, dt = self._constants(state)
         out = np.empty(len(v))
-        corr = _apply(np.asarray(frame.q, dtype=float), np.asarray(frame.qdot_prev, dtype=float),
+        corr = _apply(np.asarray(state.q, dtype=float), np.asarray(state.qdot_prev, dtype=float),
                       np.asarray(qdot, dtype=float), q_hi, q_lo, v, a, has_a, dt, out)
         return out, corr
 

@@ -124,6 +124,7 @@ class RobotModel:
         self.ee_joint = int(frame.parentJoint)
         self.ee_local = np.array(frame.placement.translation, dtype=float)
         self.capsules = list(capsules)
+        self._frame_ids: dict[str, int] = {}
         # joint-column masks: column k moves joint j's frame iff k is in j's support
         self.support = np.zeros((model.njoints, self.nv), dtype=bool)
         for j in range(1, model.njoints):
@@ -136,9 +137,28 @@ class RobotModel:
     def frame_names(self) -> list[str]:
         return [f.name for f in self.model.frames]
 
+    def frame_id(self, name: str) -> int:
+        """Pinocchio index of frame ``name``; :class:`FrameNotFound` if it has none."""
+        fid = self._frame_ids.get(name)
+        if fid is None:
+            if not self.model.existFrame(name):
+                raise FrameNotFound(name, self.name, self.frame_names())
+            fid = self._frame_ids[name] = int(self.model.getFrameId(name))
+        return fid
+
     @property
     def joint_names(self) -> list[str]:
         return list(self.model.names)[1:]
+
+    def reach_bound(self) -> float:
+        """Sum of every joint offset plus the largest capsule offset [m]: bounds the distance
+        of any capsule point or the end effector from any joint axis."""
+        m = self.model
+        chain = sum(float(np.linalg.norm(m.jointPlacements[j].translation))
+                    for j in range(1, m.njoints))
+        local = [np.linalg.norm(c.a) for c in self.capsules] + [
+            np.linalg.norm(c.b) for c in self.capsules] + [np.linalg.norm(self.ee_local)]
+        return chain + float(max(local))
 
     @property
     def radii(self) -> NDArray[np.float64]:

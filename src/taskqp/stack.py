@@ -4,15 +4,28 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
-from typing import Any, Iterator, Literal, Mapping, Union
+import math
+from typing import Any, Iterator, Literal, Mapping
 
 from .constraints.base import Constraint
 from .controllers import ProjectionController, QPController, make_backend
+from .controllers.base import ModeController
 from .errors import ConfigError
 from .guard import OutputGuard
 from .tasks.base import Task
 
-Controller = Union[ProjectionController, QPController]
+
+def _fields(obj: Any) -> dict[str, Any]:
+    """The configurable fields of a component: a dataclass's fields, or a plain object's
+    public attributes."""
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}
+    return {k: v for k, v in vars(obj).items() if not k.startswith("_")}
+
+
+def _is_component(v: Any) -> bool:
+    return isinstance(v, (Task, Constraint, OutputGuard)) or (
+        dataclasses.is_dataclass(v) and not isinstance(v, type))
 
 
 @dataclass
@@ -57,9 +70,15 @@ class Stack:
         levels = []
         for i, lv in enumerate(self.levels):
             lv = [lv] if isinstance(lv, Task) else lv
+            if not isinstance(lv, (list, tuple)) or not lv:
+                raise ConfigError(f"Stack.levels[{i}]", lv, "a non-empty list of tasks")
             for t in lv:
                 if not isinstance(t, Task):
-                    raise ConfigError(f"Stack.levels[{i}]", t, "taskqp.tasks objects")
+                    raise ConfigError(f"Stack.levels[{i}]", t,
+                                      "tasks (subclasses of taskqp.tasks.Task)")
+                w = getattr(t, "weight", None)
+                if not (isinstance(w, (int, float)) and math.isfinite(w) and w > 0):
+                    raise ConfigError(f"{type(t).__name__}.weight", w, "a finite weight > 0")
             levels.append(list(lv))
         self.levels = levels
         for c in self.constraints:
@@ -79,8 +98,9 @@ class Stack:
         if self.guard is not None and not isinstance(self.guard, OutputGuard):
             raise ConfigError("Stack.guard", self.guard, "a taskqp.OutputGuard or None")
 
-    def controller(self) -> Controller:
-        """A fresh controller (with its own persistent solver state)."""
+    def mode_controller(self) -> ModeController:
+        """A fresh mode controller (with its own persistent solver state); the user-facing
+        :class:`taskqp.Controller` makes one."""
         if self.mode == "projection":
             return ProjectionController(self.levels, self.damping, self.compensation)
         backend = make_backend(self.solver, self.tolerance)
@@ -100,20 +120,31 @@ class Stack:
                 continue
             seen.add(id(obj))
             yield obj
-            inner = [getattr(obj, f.name) for f in dataclasses.fields(obj)]
-            todo.extend(reversed([v for v in inner
-                                  if dataclasses.is_dataclass(v) and not isinstance(v, type)]))
+            todo.extend(reversed([v for v in _fields(obj).values() if _is_component(v)]))
 
     def parameters(self) -> dict[str, Any]:
         """``{"Class.field": value}`` of every component's fields (the first component of a
         class when several share it): the names :meth:`configure` accepts."""
         out: dict[str, Any] = {}
         for obj in self.components():
-            for f in dataclasses.fields(obj):
-                v = getattr(obj, f.name)
-                if not (dataclasses.is_dataclass(v) and not isinstance(v, type)):
-                    out.setdefault(f"{type(obj).__name__}.{f.name}", v)
+            for name, v in _fields(obj).items():
+                if not _is_component(v):
+                    out.setdefault(f"{type(obj).__name__}.{name}", v)
         return out
+
+    def activation_zone(self) -> float | None:
+        """The largest S at which any component starts to act (its ``activation_zone``), or
+        None when none has one: where the metrics say the arm entered the warning zone."""
+        zones = [float(z) for c in self.components()
+                 if (z := getattr(c, "activation_zone", None)) is not None]
+        return max(zones) if zones else None
+
+    def set_activation_zone(self, zone: float) -> Stack:
+        """Set every component's zone (``PseudoDistance.activation``,
+        ``DynamicRepulsion.threshold``, ``LinkAvoidance.threshold``) to ``zone``."""
+        names = {"PseudoDistance.activation", "DynamicRepulsion.threshold",
+                 "LinkAvoidance.threshold"}
+        return self.configure({n: zone for n in names if n in self.parameters()})
 
     def configure(self, values: Mapping[str, Any]) -> Stack:
         """Set ``{"Class.field": value}`` on every component of that class (e.g.

@@ -5,15 +5,14 @@ from __future__ import annotations
 import numpy as np
 
 from taskqp import load_stack
-from taskqp.frame import Frame
 from taskqp.tasks import ConstantGain, LinkAvoidance, Tracking
 from taskqp.controllers import ProjectionController
 
-from ..conftest import well_conditioned_frames
+from ..conftest import state_at, well_conditioned_states
 
 
 def _frame_near_obstacle(paper, t=1.3):
-    return well_conditioned_frames(paper, 1)[0]
+    return well_conditioned_states(paper, 1)[0]
 
 
 def test_two_levels_equal_eq14(paper):
@@ -21,7 +20,7 @@ def test_two_levels_equal_eq14(paper):
     track = Tracking(gain=ConstantGain(0.0))
     avoid = LinkAvoidance(threshold=1e6, v_max=0.1)
     ctrl = ProjectionController([[track], [avoid]], damping=0.0)
-    qdot = ctrl.solve(f)
+    qdot = ctrl.solve(f).qdot
     J, xd = f.J_ee, f.xd_dot
     t = avoid.compute(f)
     J0, x0 = t.A, t.b
@@ -34,10 +33,9 @@ def test_two_levels_equal_eq14(paper):
 def test_paper_eq25_preset_is_eq25_as_printed(paper):
     f = _frame_near_obstacle(paper)
     st = load_stack("paper_eq25", paper, damping=0.0)
-    qdot = st.controller().solve(f)
+    qdot = st.mode_controller().solve(f).qdot
     track, avoid = st.levels[0][0], st.levels[1][0]
-    f2 = _frame_near_obstacle(paper)
-    f2.update(f.q, f.t)
+    f2 = state_at(paper, f.q, f.t)
     tt = track.compute(f2)
     at = avoid.compute(f2)
     J, J0, xd = f2.J_ee, at.A, f2.xd_dot
@@ -50,7 +48,7 @@ def test_paper_eq25_preset_is_eq25_as_printed(paper):
 
 def test_end_effector_as_closest_point_has_no_null_space_effect(paper):
     """At q0 the flange points up: if it is the closest point, J0 = J and J0 N = 0."""
-    f = Frame(paper.robot, paper.obstacles, paper.reference, paper.dt).update(paper.q0, 0.0)
+    f = state_at(paper, paper.q0, 0.0)
     J0 = f.J_b[-1]  # the flange end of the last link
     Jp = np.linalg.pinv(f.J_ee)
     assert np.allclose(J0, f.J_ee)

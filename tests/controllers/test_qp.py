@@ -9,13 +9,15 @@ from taskqp.constraints import JointVelocityLimits, PseudoDistance
 from taskqp.controllers import ProjectionController, QPController, make_backend
 from taskqp.tasks import ConstantGain, Damping, LinkAvoidance, Posture, Tracking
 
-from ..conftest import well_conditioned_frames
+from taskqp.controllers.backends import SolverFailure
+
+from ..conftest import state_at, well_conditioned_states
 
 SOLVERS = ["daqp", "proxqp", "qpsolvers:proxqp", "qpsolvers:daqp", "osqp"]
 
 
 def _frames(paper, n=6):
-    return well_conditioned_frames(paper, n, seed=7)
+    return well_conditioned_states(paper, n, seed=7)
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
@@ -25,11 +27,12 @@ def test_two_level_qp_equals_projection_without_active_inequalities(paper, solve
     qp = QPController(levels, [JointVelocityLimits()], make_backend(solver, 1e-10))
     checked = 0
     for f in _frames(paper, 12):
-        expected = proj.solve(f)
+        expected = proj.solve(f).qdot
         if np.any(np.abs(expected) > 0.9 * f.robot.v_max):
             continue  # the velocity box would be active
-        got = qp.solve(f)
-        assert qp.last_ok
+        sol = qp.solve(f)
+        got = sol.qdot
+        assert sol.levels == ("solved", "solved") and sol.status == "solved"
         assert np.max(np.abs(got - expected)) < 1e-6, solver
         checked += 1
     assert checked >= 4
@@ -42,7 +45,7 @@ def test_lower_level_never_degrades_upper_level(paper):
     two = QPController([[track], [Posture(target="center", gain=5.0)]], cons,
                        make_backend("proxqp"))
     for f in _frames(paper):
-        q1, q2 = one.solve(f), two.solve(f)
+        q1, q2 = one.solve(f).qdot, two.solve(f).qdot
         r1 = np.linalg.norm(f.J_ee @ q1 - track.compute(f).b)
         r2 = np.linalg.norm(f.J_ee @ q2 - track.compute(f).b)
         assert r2 <= r1 + 1e-6
@@ -54,8 +57,11 @@ def test_constraints_hold(paper):
     cons = [PseudoDistance(activation=1e6, bound=0.2), JointVelocityLimits(scale=0.3)]
     qp = QPController([[track, Damping(weight=1e-6)]], cons, make_backend("proxqp"))
     for f in _frames(paper):
-        qdot = qp.solve(f)
+        sol = qp.solve(f)
+        qdot = sol.qdot
         G, h = cons[0].rows(f)
+        binding = np.any(G @ qdot >= h - 1e-6)
+        assert ("PseudoDistance" in sol.active) == binding
         assert np.all(G @ qdot <= h + 1e-6)
         assert np.all(np.abs(qdot) <= 0.3 * f.robot.v_max + 1e-6)
 
@@ -76,10 +82,11 @@ def test_infeasible_level_is_softened_not_raised(paper):
     qp = QPController([[track], [Posture()]], cons, make_backend("proxqp"))
     f = _frames(paper, 1)[0]
     G, h = cons[0].rows(f)
-    qdot = qp.solve(f)
+    sol = qp.solve(f)
+    qdot = sol.qdot
     assert np.all(np.isfinite(qdot))
     assert np.all(np.abs(qdot) <= 0.05 * f.robot.v_max + 1e-9)
-    assert not qp.last_ok and qp.last_rung == 1
+    assert sol.levels == ("softened", "skipped") and sol.status == "softened"
     # the softened command is closer to feasible than standing still
     def violation(x):
         return np.sum(np.maximum(G @ x - h, 0.0) ** 2)
@@ -87,18 +94,32 @@ def test_infeasible_level_is_softened_not_raised(paper):
     assert violation(qdot) < violation(np.zeros(7))
 
 
-def test_solver_exception_and_nan_never_escape(paper):
-    class Broken:
-        name = "broken"
+def test_solver_failure_and_nan_take_the_ladder(paper):
+    class Failing:
+        name = "failing"
 
-        def solve(self, *a):
-            raise RuntimeError("solver crashed")
+        def solve(self, *a, **kw):
+            raise SolverFailure("numerical trouble")
 
     f = _frames(paper, 1)[0]
-    qp = QPController([[Tracking()]], [JointVelocityLimits()], Broken())
-    qdot = qp.solve(f)
-    assert np.all(qdot == 0) and qp.last_rung == 2 and not qp.last_ok
+    qp = QPController([[Tracking()]], [JointVelocityLimits()], Failing())
+    sol = qp.solve(f)
+    assert np.all(sol.qdot == 0) and sol.status == "braked"
     qp2 = QPController([[Tracking()]], [JointVelocityLimits()], make_backend("proxqp"))
-    f.x_d = np.array([np.nan, 0.0, 0.0])
-    qdot = qp2.solve(f)
-    assert np.all(np.isfinite(qdot)) and not qp2.last_ok
+    g = state_at(paper, f.q, f.t)
+    g.set_target(np.array([np.nan, 0.0, 0.0]), np.zeros(3))
+    sol = qp2.solve(g)
+    assert np.all(np.isfinite(sol.qdot)) and sol.status == "braked"
+
+
+def test_a_programming_error_in_a_solver_is_not_taken_for_infeasibility(paper):
+    """Only numerical failures take the ladder: a bug surfaces as an error."""
+    class Buggy:
+        name = "buggy"
+
+        def solve(self, *a, **kw):
+            raise TypeError("a bug, not infeasibility")
+
+    qp = QPController([[Tracking()]], [JointVelocityLimits()], Buggy())
+    with pytest.raises(TypeError, match="a bug"):
+        qp.solve(_frames(paper, 1)[0])

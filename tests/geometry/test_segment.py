@@ -6,6 +6,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from taskqp import World
 from taskqp.geometry import Hyperquadric, PairField
 
 from .test_hyperquadric import hyperquadrics
@@ -29,7 +30,7 @@ def test_segment_minimum_matches_brute_force(obstacles, segs, r):
                  for i, o in enumerate(obstacles)]
     a = np.array([s[0] for s in segs])
     b = np.array([s[1] for s in segs])
-    field = PairField(obstacles, np.full(len(segs), r))
+    field = PairField(World(obstacles), np.full(len(segs), r))
     res = field.evaluate(a, b)
     for li in range(len(segs)):
         for oi, o in enumerate(obstacles):
@@ -51,7 +52,7 @@ def test_segment_minimum_matches_brute_force(obstacles, segs, r):
 def test_clamping_cases_of_eqs_7_8():
     """lambda* <= 0 gives A_i, lambda* >= 1 gives B_i (not A_i, as eq. 8 prints)."""
     o = Hyperquadric.sphere("s", (0, 0, 0), 0.1)
-    f = PairField([o], np.array([0.0, 0.0, 0.0]))
+    f = PairField(World([o]), np.array([0.0, 0.0, 0.0]))
     a = np.array([[1.0, 0, 0], [-2.0, 0, 0], [-1.0, 0.5, 0]])
     b = np.array([[2.0, 0, 0], [-1.0, 0, 0], [1.0, 0.5, 0]])
     res = f.evaluate(a, b)

@@ -12,9 +12,9 @@ from pathlib import Path
 
 import pytest
 
-from taskqp.report import FIGURES
-from taskqp.report.claims import lookup
-from taskqp.report.runs import LABELS, plan
+from taskqp.app.report import FIGURES
+from taskqp.app.report.claims import lookup
+from taskqp.app.report.runs import LABELS, plan
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[2]
 def report(tmp_path_factory):
     out = tmp_path_factory.mktemp("report")
     start = time.time()
-    r = subprocess.run([sys.executable, "-m", "taskqp.cli", "report", "--quick", "--out",
+    r = subprocess.run([sys.executable, "-m", "taskqp.app.cli", "report", "--quick", "--out",
                         str(out)], capture_output=True, text=True, cwd=ROOT, timeout=1200)
     assert r.returncode == 0, r.stderr
     return out, start, r

@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from taskqp.sweep import run_scene, summarize
-from taskqp.sweep.scenes import SceneSpec, make_scene
+from taskqp.app.sweep import run_scene, summarize
+from taskqp.app.sweep.scenes import SceneSpec, make_scene
 
 ROOT = Path(__file__).resolve().parents[2]
 CI_SCENES = 50
@@ -38,10 +38,10 @@ def test_an_exception_in_the_loop_is_a_crash_row_not_a_lost_sweep(tmp_path):
         "from taskqp import Stack\n"
         "from taskqp.tasks import Tracking\n"
         "class Boom(Tracking):\n"
-        "    def compute(self, frame):\n"
-        "        if frame.t > 0.05:\n"
+        "    def compute(self, state):\n"
+        "        if state.t > 0.05:\n"
         "            raise RuntimeError('boom')\n"
-        "        return super().compute(frame)\n"
+        "        return super().compute(state)\n"
         "def stack(scenario):\n"
         "    return Stack(levels=[[Boom()]])\n")
     row = run_scene(SceneSpec(0, 0, "iiwa14", str(bad), duration=0.2))
@@ -53,7 +53,7 @@ def test_an_exception_in_the_loop_is_a_crash_row_not_a_lost_sweep(tmp_path):
 @pytest.fixture(scope="module")
 def ci_sweep(tmp_path_factory):
     out = tmp_path_factory.mktemp("sweep")
-    r = subprocess.run([sys.executable, "-m", "taskqp.cli", "sweep", "--scenes", str(CI_SCENES),
+    r = subprocess.run([sys.executable, "-m", "taskqp.app.cli", "sweep", "--scenes", str(CI_SCENES),
                         "--duration", "1.0", "--out", str(out)], capture_output=True,
                        text=True, cwd=ROOT, timeout=3000)
     assert r.returncode == 0, r.stderr
@@ -71,7 +71,7 @@ def test_ci_sweep_writes_one_table_and_accounts_for_every_scene(ci_sweep):
     assert total["infeasible_cycles"] == sum(x.get("infeasible_cycles", 0) for x in rows)
     assert {x["robot"] for x in rows} == {"iiwa14", "panda"}
     assert total["run"] >= 0.8 * CI_SCENES  # the generator rarely draws an invalid scene
-    assert "| all | all |" in (out / "sweep.md").read_text() and "scene " in r.stderr
+    assert "| all | all |" in (out / "sweep.md").read_text() and "scenes: 100%" in r.stderr and "50/50" in r.stderr
 
 
 def test_default_qp_never_collides_exceeds_a_limit_or_crashes(ci_sweep):
@@ -87,7 +87,7 @@ def test_default_qp_never_collides_exceeds_a_limit_or_crashes(ci_sweep):
 
 
 def test_bad_sweep_input_is_one_line(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "taskqp.cli", "sweep", "--robots", "nope",
+    r = subprocess.run([sys.executable, "-m", "taskqp.app.cli", "sweep", "--robots", "nope",
                         "--out", str(tmp_path)], capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "nope" in r.stderr
 
@@ -95,11 +95,11 @@ def test_bad_sweep_input_is_one_line(tmp_path):
 def test_sigterm_keeps_the_scenes_already_run(tmp_path):
     import signal
 
-    p = subprocess.Popen([sys.executable, "-m", "taskqp.cli", "sweep", "--scenes", "40",
+    p = subprocess.Popen([sys.executable, "-m", "taskqp.app.cli", "sweep", "--scenes", "40",
                           "--duration", "0.3", "--out", str(tmp_path)], cwd=ROOT,
                          stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     for line in p.stderr:  # the first progress line: some scenes are done
-        if "scene " in line and "/40" in line:
+        if "scenes" in line and "/40" in line:
             break
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=300)
@@ -110,7 +110,7 @@ def test_sigterm_keeps_the_scenes_already_run(tmp_path):
 
 
 def test_one_scene_is_rerun_alone_with_its_recording(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "taskqp.cli", "sweep", "--scene", "2",
+    r = subprocess.run([sys.executable, "-m", "taskqp.app.cli", "sweep", "--scene", "2",
                         "--duration", "0.3", "--out", str(tmp_path)], capture_output=True,
                        text=True, cwd=ROOT, timeout=600)
     assert r.returncode == 0, r.stderr

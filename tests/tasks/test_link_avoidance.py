@@ -19,12 +19,12 @@ def test_printed_profile_is_literal():
     assert np.isclose(task.speed(3.5), 0.2 * np.tanh(12 - 28))  # negative: towards the obstacle
 
 
-def test_rows_drive_closest_point_away(frame):
+def test_rows_drive_closest_point_away(state):
     task = LinkAvoidance(threshold=100.0, v_max=0.1)  # active at q0 whatever the distance
-    term = task.compute(frame)
-    li, oi, S = frame.closest_pair()
-    g = frame.pairs.grad[li, oi]
+    term = task.compute(state)
+    li, oi, S = state.closest_pair()
+    g = state.pairs.grad[li, oi]
     assert term.A.shape == (3, 7)
     assert np.isclose(np.linalg.norm(term.b), task.speed(S))
     assert np.dot(term.b, g) > 0  # along +grad S: away from the obstacle
-    assert LinkAvoidance(threshold=3.0).compute(frame).A.shape == (0, 7)  # far: no rows
+    assert LinkAvoidance(threshold=3.0).compute(state).A.shape == (0, 7)  # far: no rows

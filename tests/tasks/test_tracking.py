@@ -15,40 +15,35 @@ def test_adaptive_gain_eq26_and_eq28():
     assert np.allclose(ConstantGain(5.0).diagonal(e), 5.0)
 
 
-def test_tracking_rows_are_ee_jacobian_and_eq22_command(frame):
+def test_tracking_rows_are_ee_jacobian_and_eq22_command(state):
     task = Tracking(gain=ConstantGain(10.0))
-    frame.x_d = frame.x_ee + np.array([0.01, 0.0, 0.0])
-    frame.xd_dot = np.array([0.0, 0.1, 0.0])
-    term = task.compute(frame)
-    assert np.array_equal(term.A, frame.J_ee)
+    state.set_target(state.x_ee + np.array([0.01, 0.0, 0.0]), np.array([0.0, 0.1, 0.0]))
+    term = task.compute(state)
+    assert np.array_equal(term.A, state.J_ee)
     assert np.allclose(term.b, [0.1, 0.1, 0.0])  # xd_dot + K_e e
-    assert np.allclose(term.b_ff, frame.xd_dot)
+    assert np.allclose(term.b_ff, state.xd_dot)
+    assert np.allclose(task.compute_error(state), [-0.01, 0.0, 0.0])  # e = x_ee - x_d
 
 
-def test_feedback_cap():
-    from taskqp.frame import Frame  # noqa: F401
-
+def test_feedback_cap(state):
     t = Tracking(gain=ConstantGain(100.0), max_feedback=0.5)
-
-    class F:
-        x_d = np.array([1.0, 0, 0])
-        x_ee = np.zeros(3)
-        xd_dot = np.zeros(3)
-
-    assert np.isclose(np.linalg.norm(t.command(F)), 0.5)
+    state.set_target(state.x_ee + np.array([1.0, 0, 0]), np.zeros(3))
+    assert np.isclose(np.linalg.norm(t.compute(state).b), 0.5)
+    assert np.isclose(np.linalg.norm(t.nominal(state)), 0.5)
 
 
-def test_posture_initial_follows_each_run(paper):
-    """A stack reused for a second run starts its posture target from that run's q0."""
-    import dataclasses
-
-    from taskqp.frame import Frame
+def test_posture_initial_is_the_controllers_start(paper):
+    """The "initial" posture is the first configuration the controller saw: a stack reused for
+    a second run (a new controller, or after reset) starts from that run's q0."""
+    import taskqp
     from taskqp.tasks import Posture
 
     task = Posture(target="initial", gain=1.0)
-    f1 = Frame(paper.robot, paper.obstacles, paper.reference, paper.dt).update(paper.q0, 0.0)
-    assert np.allclose(task.compute(f1).b, 0.0)
+    st = taskqp.Stack(levels=[[task]], guard=None)
+    world = taskqp.World(paper.obstacles)
+    ctrl = taskqp.Controller(st, paper.robot, world, paper.dt)
+    assert np.allclose(ctrl.step(paper.q0, 0.0).qdot, 0.0)
     q_other = paper.q0 + 0.05
-    sc2 = dataclasses.replace(paper, q0=q_other)
-    f2 = Frame(sc2.robot, sc2.obstacles, sc2.reference, sc2.dt).update(q_other, 0.0)
-    assert np.allclose(task.compute(f2).b, 0.0)
+    ctrl.reset()
+    assert np.allclose(ctrl.step(q_other, 0.0).qdot, 0.0)
+    assert not np.allclose(ctrl.step(paper.q0, 0.0).qdot, 0.0)  # pulled back to q_other

@@ -1,31 +1,74 @@
-"""The constraint interface: inequality rows G q_dot <= h and box bounds lb <= q_dot <= ub."""
+"""The constraint interface: inequality rows G q_dot <= h and box bounds lb <= q_dot <= ub, and
+the barrier base that turns a barrier function h(q, t) >= 0 into rows.
+
+A discrete-time barrier asks h(q_{k+1}) >= (1 - gamma) h(q_k), gamma = min(1, gain * dt): the
+barrier may shrink by at most the fraction gamma a cycle and never becomes negative at a sample
+(whatever dt is). Linearised, h(q_{k+1}) ~ h + dt (dh/dq q_dot + dh/dt), this is
+
+    -dh/dq q_dot <= (gamma / dt) h + dh/dt.
+
+:class:`Barrier` owns that rate; a barrier states h and dh/dq (and dh/dt when the world moves).
+"""
 
 from __future__ import annotations
 
-from abc import ABC
+from abc import ABC, abstractmethod
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..frame import Frame
+from .. import checks
+
+if TYPE_CHECKING:
+    from ..state import CycleState
 
 
-class Constraint(ABC):
-    """A hard constraint of the QP mode.
+class Constraint(ABC):  # noqa: B024 (a constraint overrides rows(), box() or both)
+    """A hard constraint of the QP mode: rows (:meth:`rows`), a tighter box on q_dot
+    (:meth:`box`), or both. Row counts may change from cycle to cycle."""
 
-    A constraint contributes rows (:meth:`rows`) or tightens the box on q_dot (:meth:`box`), or
-    both. Row counts may change from cycle to cycle but never exceed :meth:`max_rows`.
-    """
+    #: rows are checked at the boundary (shape, dtype, memory order) unless trusted
+    trusted: bool = False
 
-    def max_rows(self, frame: Frame) -> int:
-        """Upper bound on the rows this constraint returns for this robot and scene."""
-        return 0
-
-    def rows(self, frame: Frame) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    def rows(self, state: CycleState) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """(G (k, nv), h (k,)): G q_dot <= h."""
-        nv = frame.robot.nv
+        nv = state.robot.nv
         return np.zeros((0, nv)), np.zeros(0)
 
-    def box(self, frame: Frame, lb: NDArray[np.float64], ub: NDArray[np.float64]) -> None:
+    def box(self, state: CycleState, lb: NDArray[np.float64], ub: NDArray[np.float64]
+            ) -> None:
         """Tighten lb (nv,) and ub (nv,) [rad/s] in place."""
         return None
+
+
+class Barrier(Constraint):
+    """A constraint h(q, t) >= 0 kept by the discrete-time barrier of this module.
+
+    Subclasses have a ``gain`` [1/s] and implement :meth:`compute_barrier` (rows) or use
+    :meth:`rate` in their own :meth:`box` (joint-wise barriers).
+    """
+
+    gain: float = 20.0
+
+    def rate(self, dt: float) -> float:
+        """gamma / dt [1/s], gamma = min(1, gain * dt)."""
+        return min(1.0, self.gain * dt) / dt
+
+    @abstractmethod
+    def compute_barrier(self, state: CycleState
+                        ) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                   NDArray[np.float64] | None]:
+        """(h (k,), dh/dq (k, nv), dh/dt (k,) or None) of the barriers near activation."""
+
+    def rows(self, state: CycleState) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        h, J, h_t = self.compute_barrier(state)
+        if not self.trusted:
+            J = checks.matrix(self, "compute_barrier (dh/dq)", J, state.robot.nv)
+            h = checks.vector(self, "compute_barrier (h)", h, J.shape[0])
+            if h_t is not None:
+                h_t = checks.vector(self, "compute_barrier (dh/dt)", h_t, J.shape[0])
+        u = self.rate(state.dt) * h
+        if h_t is not None:
+            u += h_t
+        return -J, u

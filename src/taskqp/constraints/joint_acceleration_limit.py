@@ -3,13 +3,17 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ConfigError
-from ..frame import Frame
+from ..kernels import kernel
 from .base import Constraint
+
+if TYPE_CHECKING:
+    from ..state import CycleState
 
 
 @dataclass
@@ -28,13 +32,29 @@ class JointAccelerationLimits(Constraint):
 
     a_max: float | ArrayLike = 10.0
 
+    trusted = True
+
     def __post_init__(self) -> None:
         a = np.asarray(self.a_max, dtype=float)
         if not np.all(np.isfinite(a)) or np.any(a <= 0):
             raise ConfigError("JointAccelerationLimits.a_max", self.a_max,
                               "positive accelerations [rad/s^2]")
+        self._a: NDArray[np.float64] | None = None  # a_max per joint, made per robot
 
-    def box(self, frame: Frame, lb: NDArray[np.float64], ub: NDArray[np.float64]) -> None:
-        step = np.asarray(self.a_max, dtype=float) * frame.dt
-        np.maximum(lb, frame.qdot_prev - step, out=lb)
-        np.minimum(ub, frame.qdot_prev + step, out=ub)
+    def box(self, state: CycleState, lb: NDArray[np.float64], ub: NDArray[np.float64]
+            ) -> None:
+        nv = state.robot.nv
+        a = self._a
+        if a is None or a.shape[0] != nv:  # per robot, once
+            a = self._a = np.ascontiguousarray(np.broadcast_to(
+                np.asarray(self.a_max, dtype=float), (nv,)))
+        _acceleration_box(state.qdot_prev, a, state.dt, lb, ub)
+
+
+@kernel
+def _acceleration_box(prev, a, dt, lb, ub):  # type: ignore[no-untyped-def]
+    """lb = max(lb, prev - a dt), ub = min(ub, prev + a dt), in place."""
+    for j in range(prev.shape[0]):
+        step = a[j] * dt
+        lb[j] = max(lb[j], prev[j] - step)
+        ub[j] = min(ub[j], prev[j] + step)

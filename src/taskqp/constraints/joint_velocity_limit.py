@@ -3,13 +3,17 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ConfigError
-from ..frame import Frame
+from ..kernels import kernel
 from .base import Constraint
+
+if TYPE_CHECKING:
+    from ..state import CycleState
 
 
 @dataclass
@@ -22,11 +26,21 @@ class JointVelocityLimits(Constraint):
 
     scale: float = 1.0
 
+    trusted = True
+
     def __post_init__(self) -> None:
         if not 0 < self.scale <= 1:
             raise ConfigError("JointVelocityLimits.scale", self.scale, "a fraction in (0, 1]")
 
-    def box(self, frame: Frame, lb: NDArray[np.float64], ub: NDArray[np.float64]) -> None:
-        v = self.scale * frame.robot.v_max
-        np.maximum(lb, -v, out=lb)
-        np.minimum(ub, v, out=ub)
+    def box(self, state: CycleState, lb: NDArray[np.float64], ub: NDArray[np.float64]
+            ) -> None:
+        _velocity_box(state.robot.v_max, float(self.scale), lb, ub)
+
+
+@kernel
+def _velocity_box(v_max, scale, lb, ub):  # type: ignore[no-untyped-def]
+    """lb = max(lb, -scale v_max), ub = min(ub, scale v_max), in place."""
+    for j in range(lb.shape[0]):
+        v = scale * v_max[j]
+        lb[j] = max(lb[j], -v)
+        ub[j] = min(ub[j], v)

@@ -1,7 +1,7 @@
 """Pseudo-distance constraint -S(q) + d^2 <= 0 for every link-obstacle pair (eq. 11).
 
-Each cycle the constraint is linearised as a discrete-time barrier on h = S - d^2: requiring
-h(q_{k+1}) >= (1 - gamma) h(q_k) with h(q_{k+1}) ~ h(q_k) + dt dS/dq q_dot gives
+Each cycle the constraint is the discrete-time barrier (constraints.base.Barrier) on
+h = S - d^2:
 
     -dS/dq q_dot <= (gamma / dt) (S - d^2),    gamma = min(1, gain * dt),
 
@@ -12,18 +12,21 @@ dS/dq = grad S^T J_p at the pair's closest point (envelope theorem, see geometry
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ConfigError
-from ..frame import Frame
-from ..jit import kernel
-from .base import Constraint
+from ..kernels import kernel
+from .base import Barrier
+
+if TYPE_CHECKING:
+    from ..state import CycleState
 
 
 @dataclass
-class PseudoDistance(Constraint):
+class PseudoDistance(Barrier):
     """Keep every link at pseudo-distance S >= ``bound`` from every obstacle (eq. 11).
 
     Attributes:
@@ -37,6 +40,7 @@ class PseudoDistance(Constraint):
     activation: float = 3.0
     gain: float = 50.0
     max_pairs: int = 8
+    trusted = True
 
     def __post_init__(self) -> None:
         if not np.isfinite(self.bound):
@@ -49,20 +53,32 @@ class PseudoDistance(Constraint):
         if not self.max_pairs >= 1:
             raise ConfigError("PseudoDistance.max_pairs", self.max_pairs, "an integer >= 1")
 
-    def max_rows(self, frame: Frame) -> int:
-        return min(self.max_pairs, frame.n_links * frame.n_obstacles)
+    @property
+    def activation_zone(self) -> float:
+        """The S below which pairs get a row."""
+        return float(self.activation)
 
-    def rows(self, frame: Frame) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        pairs = frame.pairs
-        gamma = min(1.0, self.gain * frame.dt)
-        return _rows(pairs.S, pairs.lam, pairs.grad, frame.J_a, frame.J_b,
+    def compute_barrier(self, state: CycleState
+                        ) -> tuple[NDArray[np.float64], NDArray[np.float64], None]:
+        """(S - bound (k,), dS/dq (k, nv), None) of the nearest active pairs."""
+        pairs = state.pairs
+        h, J = _barriers(pairs.S, pairs.lam, pairs.grad, state.J_a, state.J_b,
+                         float(self.activation), int(self.max_pairs), float(self.bound))
+        return h, J, None
+
+    def rows(self, state: CycleState) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The barrier rows of :meth:`compute_barrier` in one kernel (the hot path): the same
+        -dh/dq q_dot <= rate h as the base's generic rows, at the base's rate."""
+        pairs = state.pairs
+        return _rows(pairs.S, pairs.lam, pairs.grad, state.J_a, state.J_b,  # type: ignore[no-any-return]
                      float(self.activation), int(self.max_pairs), float(self.bound),
-                     gamma / frame.dt)
+                     self.rate(state.dt))
 
 
 @kernel
-def _rows(S, lam, grad, J_a, J_b, activation, max_pairs, bound, rate):  # type: ignore[no-untyped-def]
-    """G (k, nv), h (k,): one row per pair with S < activation (the nearest max_pairs)."""
+def _barriers(S, lam, grad, J_a, J_b, activation, max_pairs, bound):  # type: ignore[no-untyped-def]
+    """h (k,) = S - bound and dh/dq (k, nv) of every pair with S < activation (the nearest
+    max_pairs)."""
     L, O = S.shape
     nv = J_a.shape[2]
     cand = np.empty(L * O, dtype=np.int64)
@@ -76,7 +92,7 @@ def _rows(S, lam, grad, J_a, J_b, activation, max_pairs, bound, rate):  # type: 
         order = np.argsort(np.array([S.flat[i] for i in cand]))
         cand = cand[order[:max_pairs]]
         k = max_pairs
-    G = np.empty((k, nv))
+    J = np.empty((k, nv))
     h = np.empty(k)
     m = 0
     for i in cand:
@@ -84,15 +100,26 @@ def _rows(S, lam, grad, J_a, J_b, activation, max_pairs, bound, rate):  # type: 
         t = lam[li, oi]
         norm2 = 0.0
         for n in range(nv):
-            # -dS/dq = -grad^T J_p, J_p the closest point's Jacobian, lambda* fixed (envelope)
+            # dS/dq = grad^T J_p, J_p the closest point's Jacobian, lambda* fixed (envelope)
             acc = 0.0
             for c in range(3):
                 acc += grad[li, oi, c] * ((1.0 - t) * J_a[li, c, n] + t * J_b[li, c, n])
-            G[m, n] = -acc
+            J[m, n] = acc
             norm2 += acc * acc
         # a link no joint moves (a robot's base) cannot change its S: its row would only
         # make the QP infeasible
         if norm2 > 1e-24:
-            h[m] = rate * (S[li, oi] - bound)  # eq. 11 as a barrier
+            h[m] = S[li, oi] - bound  # eq. 11: h = S - d^2
             m += 1
-    return G[:m], h[:m]
+    return h[:m], J[:m]
+
+
+@kernel
+def _rows(S, lam, grad, J_a, J_b, activation, max_pairs, bound, rate):  # type: ignore[no-untyped-def]
+    """G = -dh/dq (k, nv), u = rate h (k,) of :func:`_barriers`."""
+    h, J = _barriers(S, lam, grad, J_a, J_b, activation, max_pairs, bound)
+    for m in range(h.shape[0]):
+        h[m] *= rate
+        for n in range(J.shape[1]):
+            J[m, n] = -J[m, n]
+    return J, h

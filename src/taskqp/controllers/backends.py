@@ -40,6 +40,11 @@ warnings.filterwarnings("ignore", message="The default value of raise_error",
                         category=PendingDeprecationWarning)
 
 
+class SolverFailure(ArithmeticError):
+    """A solver gave up on a problem for numerical reasons (not a programming error): the
+    controller treats the level as failed and takes its ladder."""
+
+
 class QPBackend(Protocol):
     name: str
 
@@ -68,7 +73,6 @@ class ProxqpBackend:
         # run for seconds; these bound a solve to milliseconds, and a level that hits them
         # fails like any other (the ladder takes over; 3 iterations is the median here)
         self.eps_abs, self.max_iter, self.max_iter_in = eps_abs, max_iter, max_iter_in
-        self.retries = 0
         self._qps: dict[tuple[int, int, int, bool], proxsuite.proxqp.dense.QP] = {}
         self._lower: dict[int, NDArray[np.float64]] = {}
         self._ok = (
@@ -119,7 +123,6 @@ class ProxqpBackend:
             qp = self._new_qp(n, n_eq, n_in, warm=False)
             qp.init(H=H, g=g, A=Ap, b=bp, C=Cp, l=lp, u=up, l_box=lb, u_box=ub)
             qp.solve()
-            self.retries += 1
             x = np.array(qp.results.x)
             ok = qp.results.info.status in self._ok and math.isfinite(float(x.sum()))
         return x, ok
@@ -192,8 +195,8 @@ class QpsolversBackend:
                 H, g, lb=np.maximum(lb, -BIG), ub=np.minimum(ub, BIG), solver=self.name,
                 **kw, **self._opts,
             )
-        except Exception:  # solvers raise on numerical trouble: count it as a failed cycle
-            return np.zeros(H.shape[0]), False
+        except (qpsolvers.SolverError, ArithmeticError, np.linalg.LinAlgError):
+            raise SolverFailure(self.name) from None  # numerical trouble: a failed level
         if x is None or not np.all(np.isfinite(x)):
             return np.zeros(H.shape[0]), False
         return np.asarray(x, dtype=float), True

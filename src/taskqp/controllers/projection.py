@@ -13,15 +13,18 @@ q_dot = J^+ (xd_dot + K_e e) + (J0 N)^+ (x_c - J0 J^+ xd_dot).
 from __future__ import annotations
 
 import math
-from typing import Literal, Sequence
+from typing import TYPE_CHECKING, Literal, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..frame import Frame
-from ..jit import kernel
+from ..kernels import kernel
 from ..tasks.base import Task
-from .stacking import stack_level
+from .base import LevelStatus, Solution
+from .stacking import Level, stack_level
+
+if TYPE_CHECKING:
+    from ..state import CycleState
 
 
 class ProjectionController:
@@ -36,6 +39,7 @@ class ProjectionController:
     """
 
     mode = "projection"
+    solver = "pinv"
 
     def __init__(
         self,
@@ -44,34 +48,35 @@ class ProjectionController:
         compensation: Literal["recursive", "feedforward"] = "recursive",
         rcond: float = 1e-10,
     ) -> None:
-        self.levels = [list(lv) for lv in levels]
+        # regularisers only matter alone (min-norm, which the pseudo-inverse is already)
+        self.levels = [Level.of(lv, regularizers=False) for lv in levels]
         self.damping, self.compensation, self.rcond = damping, compensation, rcond
-        self.last_ok = True
-        self.last_degraded = False
-        self.solver = "pinv"
         self._start: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
 
-    def solve(self, frame: Frame) -> NDArray[np.float64]:
-        """q_dot (nv,) [rad/s]."""
-        nv = frame.robot.nv
+    def solve(self, state: CycleState) -> Solution:
+        """The command q_dot (nv,) [rad/s]; zero when a task gave NaN or inf."""
+        nv = state.robot.nv
         if self._start is None or len(self._start[0]) != nv:  # read-only: _project makes new
             self._start = (np.zeros(nv), np.eye(nv))
         qdot = qdot_ff = self._start[0]
         P = self._start[1]
         first = True
         feedforward = self.compensation == "feedforward"
+        status: list[LevelStatus] = []
         for level in self.levels:
-            # regularisers only matter alone (min-norm, which the pseudo-inverse is already)
-            A, b, b_ff, _ = stack_level(level, frame, regularizers=False)
+            A, b, b_ff, _ = stack_level(level, state)
             if A.shape[0] == 0:
+                status.append("skipped")
                 continue
             qdot, qdot_ff, P = _project(A, b, b_ff, P, qdot, qdot_ff,
                                         0.0 if first else self.damping, self.rcond, feedforward)
             first = False
-        self.last_ok = math.isfinite(float(qdot @ qdot))
-        if not self.last_ok or qdot is self._start[0]:  # NaN or inf from a task, or no rows:
-            return np.zeros(nv)  # stand still (a new array: the caller may keep it)
-        return qdot
+            status.append("solved")
+        if not math.isfinite(float(qdot @ qdot)):  # NaN or inf from a task: stand still
+            return Solution(np.zeros(nv), ("braked",) + ("skipped",) * (len(status) - 1))
+        if qdot is self._start[0]:  # no rows at all: stand still (a new array)
+            return Solution(np.zeros(nv), tuple(status))
+        return Solution(qdot, tuple(status))
 
 
 @kernel

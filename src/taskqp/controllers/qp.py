@@ -21,17 +21,21 @@ changing what it preserves.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import checks
 from ..constraints.base import Constraint
-from ..frame import Frame
-from ..jit import kernel
+from ..kernels import kernel
 from ..tasks.base import Task
-from .backends import BIG, QPBackend
-from .stacking import stack_level
+from .backends import BIG, QPBackend, SolverFailure
+from .base import LevelStatus, Solution
+from .stacking import Level, stack_level
+
+if TYPE_CHECKING:
+    from ..state import CycleState
 
 
 class QPController:
@@ -48,6 +52,7 @@ class QPController:
             level above satisfies them only to the solver's tolerance, and a lower level
             would otherwise face an empty or single-point feasible set (proxsuite then runs
             to its iteration cap).
+        active_tol: a row or bound within this of the command binds [rad/s, or the row's unit].
     """
 
     mode = "qp"
@@ -61,87 +66,102 @@ class QPController:
         rank_tol: float = 1e-9,
         slack_weight: float = 1e4,
         relax: float = 1e-7,
+        active_tol: float = 1e-6,
     ) -> None:
-        self.levels = [list(lv) for lv in levels]
+        self.levels = [Level.of(lv) for lv in levels]
         self.constraints = list(constraints)
         # only the constraints that override box() / rows() are called for them each cycle
         self._boxes = [c for c in self.constraints if type(c).box is not Constraint.box]
         self._rows = [c for c in self.constraints if type(c).rows is not Constraint.rows]
+        self._names = tuple(type(c).__name__ for c in self._rows + self._boxes)
         self.backend = backend
         self.solver = backend.name
         self.eps = regularization
         self.rank_tol = rank_tol
         self.slack_weight = slack_weight
         self.relax = relax
+        self.active_tol = active_tol
         self._nv = -1  # what the per-robot constants below were made for
         self._below: dict[int, NDArray[np.float64]] = {}  # a free box (+BIG) per null-space size
         self._free = False  # whether last cycle's level 1 met every constraint unconstrained
-        self.last_ok = True
-        self.last_degraded = False
-        self.last_rung = 0
-        self.shortcuts = 0  # levels solved in closed form (see _unconstrained)
 
     def _setup(self, nv: int) -> None:
         """Arrays that depend only on nv, made once."""
         self._nv = nv
         self._no_eq, self._no_b = np.zeros((0, nv)), np.zeros(0)
-        self._lb0, self._ub0 = np.full(nv, -BIG), np.full(nv, BIG)
+        nb = len(self._boxes)
+        self._lbs, self._ubs = np.empty((nb, nv)), np.empty((nb, nv))  # one box per constraint
+        self._row_end = np.zeros(len(self._rows), dtype=np.int64)
 
     def constraint_rows(
-        self, frame: Frame
+        self, state: CycleState
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray]:
         """(G (m, nv), h (m,), lb (nv,), ub (nv,)) of every constraint; "no bound" is
         -BIG / +BIG, so that the solvers see finite numbers."""
-        nv = frame.robot.nv
+        nv = state.robot.nv
         if self._nv != nv:
             self._setup(nv)
-        lb, ub = self._lb0.copy(), self._ub0.copy()
-        for c in self._boxes:
-            c.box(frame, lb, ub)
+        lbs, ubs = self._lbs, self._ubs
+        lbs.fill(-BIG)
+        ubs.fill(BIG)
+        for i, c in enumerate(self._boxes):
+            c.box(state, lbs[i], ubs[i])
+        # a joint beyond a limit: the box must stay non-empty (lb <= ub)
+        lb, ub = _combine_boxes(lbs, ubs)
         Gs, hs = [], []
-        for c in self._rows:
-            G, h = c.rows(frame)
+        m = 0
+        for i, c in enumerate(self._rows):
+            G, h = c.rows(state)
+            if not c.trusted:
+                G = checks.matrix(c, "rows (G)", G, nv)
+                h = checks.vector(c, "rows (h)", h, G.shape[0])
             if G.shape[0]:
                 Gs.append(G)
                 hs.append(h)
-        np.minimum(lb, ub, out=lb)  # a joint beyond a limit: the box must stay non-empty
+                m += G.shape[0]
+            self._row_end[i] = m
         if not Gs:
             return self._no_eq, self._no_b, lb, ub
         if len(Gs) == 1:
             return Gs[0], hs[0], lb, ub
         return np.vstack(Gs), np.concatenate(hs), lb, ub
 
-    def solve(self, frame: Frame) -> NDArray[np.float64]:
-        """q_dot (nv,) [rad/s]; never raises on numerical trouble (see :attr:`last_rung`).
+    def solve(self, state: CycleState) -> Solution:
+        """The command (nv,) [rad/s] and each level's status; never raises on numerical
+        trouble.
 
         The ladder when level 1 cannot be solved:
-          rung 0: solved as posed;
+          rung 0: solved as posed ("solved");
           rung 1: the inequality rows are softened, G q_dot - s <= h with s >= 0 and a
-                  penalty ``slack_weight`` |s|^2, so the nearest-to-feasible command is used;
-          rung 2: brake: q_dot = 0 clipped to the box (the joint-limit barrier).
-        Rungs 1 and 2 count as infeasible cycles; a failed lower level keeps the levels above
-        (a degraded cycle).
+                  penalty ``slack_weight`` |s|^2, so the nearest-to-feasible command is used
+                  ("softened");
+          rung 2: brake: q_dot = 0 clipped to the box, the joint-limit barrier ("braked").
+        A failed lower level keeps the levels above ("degraded").
         """
-        G, h, lb, ub = self.constraint_rows(frame)
+        G, h, lb, ub = self.constraint_rows(state)
+        n_levels = len(self.levels)
         if not _finite_rows(G, h, lb, ub):  # NaN or inf from a constraint: brake
-            self.last_ok, self.last_degraded, self.last_rung = False, False, 2
             brake = np.clip(np.zeros(self._nv), lb, ub)
-            return np.where(np.isfinite(brake), brake, 0.0)
+            return Solution(np.where(np.isfinite(brake), brake, 0.0),
+                            ("braked",) + ("skipped",) * (n_levels - 1))
         qdot = None
         upper: list[NDArray[np.float64]] = []
-        degraded, rung = False, 0
+        status: list[LevelStatus] = []
         for level in self.levels:
-            A, b, _, kept = stack_level(level, frame, feedforward=False)
+            A, b, _, kept = stack_level(level, state, feedforward=False)
             if A.shape[0] == 0:
+                status.append("skipped")
                 continue
             if qdot is not None:
                 A_up = upper[0] if len(upper) == 1 else np.vstack(upper)
                 x, level_ok = self._solve_below(A_up, A, b, qdot, G, h, lb, ub)
-                if x is None:
-                    break  # the levels above use every degree of freedom
-                if not level_ok:
-                    degraded = True  # keep the solution of the levels above
+                if x is None:  # the levels above use every degree of freedom
+                    status.append("skipped")
                     break
+                if not level_ok:  # keep the solution of the levels above
+                    status.append("degraded")
+                    break
+                status.append("solved")
             else:
                 H, g, finite = _normal_equations(A, b, self.eps)
                 x, level_ok = (self._solve_first(H, g, G, h, lb, ub) if finite
@@ -149,19 +169,22 @@ class QPController:
                 if not level_ok:
                     x, level_ok = (self._softened(H, g, G, h, lb, ub) if finite
                                    else (None, False))
+                    status.append("softened" if level_ok else "braked")
                     if not level_ok:
-                        rung = 2
                         break
-                    rung = 1
+                    qdot = x
+                    break  # a softened level 1 leaves nothing exact to build on
+                status.append("solved")
             qdot = x
-            if rung:
-                break  # a softened level 1 leaves nothing exact to build on
             if kept:
                 upper.append(A[:kept] if kept < A.shape[0] else A)
-        if qdot is None or rung == 2:  # nothing to solve, or level 1 failed: brake
+        status += ["skipped"] * (n_levels - len(status))
+        if qdot is None or "braked" in status:  # nothing to solve, or level 1 failed: brake
             qdot = np.clip(np.zeros(self._nv), lb, ub)
-        self.last_ok, self.last_degraded, self.last_rung = rung == 0, degraded, rung
-        return qdot
+        active = _binding(qdot, G, h, self._row_end, self._lbs, self._ubs, lb, ub,
+                          self.active_tol)
+        names = tuple(self._names[i] for i in np.flatnonzero(active)) if active.any() else ()
+        return Solution(qdot, tuple(status), names)
 
     def _solve_first(self, H, g, G, h, lb, ub):  # type: ignore[no-untyped-def]
         """Level 1: in closed form when it met every constraint last cycle and does again,
@@ -185,7 +208,6 @@ class QPController:
             return None
         if not _inside(x, G, h, lb, ub, relax):  # (False for NaN too)
             return None
-        self.shortcuts += 1
         return x
 
     def _solve(self, H, g, Aeq, beq, G, h, lb, ub, warm=True, checked=False
@@ -195,7 +217,7 @@ class QPController:
             return np.zeros(H.shape[0]), False
         try:
             x, ok = self.backend.solve(H, g, Aeq, beq, G, h, lb, ub, warm=warm)
-        except Exception:  # a solver that raises is a failed level, never a crashed loop
+        except SolverFailure:  # a solver's numerical failure is a failed level
             return np.zeros(H.shape[0]), False
         return x, ok and math.isfinite(float(x.sum()))
 
@@ -229,13 +251,12 @@ class QPController:
         try:
             Z, H, g, x, free = _lower_level(A_up, A, b, qdot, G, h, lb, ub, self.eps,
                                             self.rank_tol, self.relax)
-        except Exception:  # an SVD or solve that fails on a degenerate level
+        except np.linalg.LinAlgError:  # an SVD or solve that fails on a degenerate level
             return qdot, False
         if Z.shape[1] == 0:
             return None, True
         if free:
-            self.shortcuts += 1
-            return x, True
+                return x, True
         k = Z.shape[1]
         C, u = _lower_rows(G, h, Z, qdot, lb, ub, self.relax)
         free_box = self._below.get(k)
@@ -245,6 +266,47 @@ class QPController:
         z, ok = self._solve(H, g, np.zeros((0, k)), self._no_b, C, u, -free_box, free_box,
                             warm=False)
         return qdot + Z @ z, ok
+
+
+@kernel
+def _combine_boxes(lbs, ubs):  # type: ignore[no-untyped-def]
+    """The box (lb, ub) (nv,) of all constraints' boxes lbs, ubs (nb, nv): the largest lower
+    and smallest upper bound, with lb lowered to ub where they cross (a joint beyond a limit:
+    the box must stay non-empty)."""
+    nb, nv = lbs.shape
+    lb = np.full(nv, -BIG)
+    ub = np.full(nv, BIG)
+    for i in range(nb):
+        for j in range(nv):
+            lb[j] = max(lb[j], lbs[i, j])
+            ub[j] = min(ub[j], ubs[i, j])
+    for j in range(nv):
+        lb[j] = min(lb[j], ub[j])
+    return lb, ub
+
+
+@kernel
+def _binding(x, G, h, row_end, lbs, ubs, lb, ub, tol):  # type: ignore[no-untyped-def]
+    """Which constraints bind at x (nv,): a row constraint r (its rows end at row_end[r]) when
+    one of its rows has G x >= h - tol, a box constraint i when x is within tol of a bound of
+    the combined box (lb, ub) that constraint i set."""
+    nr, nb = row_end.shape[0], lbs.shape[0]
+    out = np.zeros(nr + nb, dtype=np.bool_)
+    start = 0
+    for r in range(nr):
+        for i in range(start, row_end[r]):
+            gx = 0.0
+            for j in range(x.shape[0]):
+                gx += G[i, j] * x[j]
+            if gx >= h[i] - tol:
+                out[r] = True
+        start = row_end[r]
+    for i in range(nb):
+        for j in range(x.shape[0]):
+            if (ubs[i, j] == ub[j] and x[j] >= ub[j] - tol) or (
+                    lbs[i, j] == lb[j] and x[j] <= lb[j] + tol):
+                out[nr + i] = True
+    return out
 
 
 @kernel

@@ -18,16 +18,25 @@ material point at lambda* (lambda* held fixed).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..jit import kernel
+from ..kernels import kernel
 from .hyperquadric import Hyperquadric
 
 BISECTION_STEPS = 20  # bracket the minimiser of a non-quadric obstacle to 1e-6 ...
 NEWTON_STEPS = 5  # ... then converge quadratically (safeguarded)
+
+
+class Poses(Protocol):
+    """What the field reads of a world (:class:`taskqp.world.World` is one)."""
+
+    shapes: list[Hyperquadric]
+    center: NDArray[np.float64]
+    rotation: NDArray[np.float64]
+    aligned: NDArray[np.bool_]
 
 
 @dataclass
@@ -46,52 +55,45 @@ class PairState:
     point: NDArray[np.float64]
     grad: NDArray[np.float64]
 
-    def min_per_obstacle(self) -> NDArray[np.float64]:
-        """(O,) minimum over links (eq. 9)."""
-        return self.S.min(axis=0)
-
 
 class PairField:
-    """Pseudo-distance field of a fixed set of obstacles seen by links of fixed radii.
+    """Pseudo-distance field of a world's obstacles seen by links of fixed radii.
 
-    Everything that depends only on the radii and the obstacles (inflated semi-axes, exponents,
-    rotations) is computed once here, so that :meth:`evaluate` does only the per-cycle
-    arithmetic: one compiled loop over the pairs (:mod:`taskqp.jit`), closed form for
-    quadrics, bisection + Newton for the others.
+    Everything that depends only on the radii and the obstacles' shapes (inflated semi-axes,
+    exponents) is computed once here; the poses are read from the world's arrays at every
+    evaluation, so an obstacle moved with :meth:`World.set_pose` is seen at the next call and
+    nothing is rebuilt. :meth:`evaluate` is one compiled loop over the pairs
+    (:mod:`taskqp.kernels`), closed form for quadrics, bisection + Newton for the others.
 
     Args:
-        obstacles: the O obstacles.
+        world: the obstacles (a :class:`~taskqp.world.World`).
         radii: (L,) link radii [m].
     """
 
-    def __init__(self, obstacles: Sequence[Hyperquadric], radii: NDArray[np.float64]) -> None:
-        self.obstacles = list(obstacles)
+    def __init__(self, world: Poses, radii: NDArray[np.float64]) -> None:
+        self.world = world
         self.radii = np.asarray(radii, dtype=float)
-        L, O = len(self.radii), len(self.obstacles)
+        shapes = world.shapes
+        L, O = len(self.radii), len(shapes)
         self.n_links, self.n_obstacles = L, O
         if O == 0:
-            self.center = np.zeros((0, 3))
-            self.rotation = np.zeros((0, 3, 3))
             self.H = np.zeros((L, 0, 3))
             self.expo = np.ones((0, 3))
             self.quadric = np.zeros(0, bool)
         else:
-            self.center = np.stack([o.center for o in self.obstacles])  # (O, 3)
-            self.rotation = np.stack([o.rotation for o in self.obstacles])  # (O, 3, 3)
-            self.H = np.stack([o.inflated_axes(self.radii) for o in self.obstacles], axis=1)
-            self.expo = np.stack([o.exponents for o in self.obstacles])  # (O, 3)
-            self.quadric = np.array([o.is_quadric for o in self.obstacles])
+            self.H = np.stack([o.inflated_axes(self.radii) for o in shapes], axis=1)
+            self.expo = np.stack([o.exponents for o in shapes])  # (O, 3)
+            self.quadric = np.array([o.is_quadric for o in shapes])
         self.H = np.ascontiguousarray(self.H, dtype=np.float64)  # (L, O, 3) for the kernels
         self.W = 1.0 / self.H**2  # (L, O, 3): the quadric weights of eq. 2
-        self.aligned = np.array([bool(np.all(R == np.eye(3))) for R in self.rotation],
-                                dtype=np.bool_)  # (O,): no rotation needed
 
     # -- evaluation -----------------------------------------------------------------------
     def evaluate(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> PairState:
-        """All L x O pairs for segments a (L, 3) -> b (L, 3)."""
+        """All L x O pairs for segments a (L, 3) -> b (L, 3) [m], at the world's poses."""
+        w = self.world
         S, lam, point, grad = _pairs(np.ascontiguousarray(a, dtype=np.float64),
-                                     np.ascontiguousarray(b, dtype=np.float64), self.center,
-                                     self.rotation, self.aligned, self.H, self.W, self.expo,
+                                     np.ascontiguousarray(b, dtype=np.float64), w.center,
+                                     w.rotation, w.aligned, self.H, self.W, self.expo,
                                      self.quadric, BISECTION_STEPS, NEWTON_STEPS)
         return PairState(S=S, lam=lam, point=point, grad=grad)
 
@@ -100,27 +102,24 @@ class PairField:
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """S (P, O) and dS/dx (P, O, 3) at points x (P, 3) inflated by link ``link``'s radius."""
         x = np.ascontiguousarray(x, dtype=np.float64).reshape(-1, 3)
-        return _points(x, self.center, self.rotation, self.aligned, self.H[link], self.W[link],
+        w = self.world
+        return _points(x, w.center, w.rotation, w.aligned, self.H[link], self.W[link],
                        self.expo, self.quadric)
 
 
 # -- kernels: one pair at a time, compiled (taskqp.jit) ---------------------------------------
 
 @kernel
-def _value(u, h, e, quadric, grad):  # type: ignore[no-untyped-def]
-    """S at u (3,) in the obstacle frame (eq. 1; eq. 2 for a quadric), dS/du into grad."""
+def _value(u, h, e, grad):  # type: ignore[no-untyped-def]
+    """S at u (3,) in the obstacle frame of a non-quadric hyperquadric (eq. 1), dS/du into
+    grad (quadrics take the closed form inside the pair kernels)."""
     S = -1.0
     for i in range(3):
-        if quadric:
-            w = 1.0 / (h[i] * h[i])
-            S += w * u[i] * u[i]
-            grad[i] = 2.0 * w * u[i]
-        else:
-            si = u[i] / h[i]
-            ai = abs(si)
-            e2 = 2.0 * e[i]
-            S += ai**e2
-            grad[i] = e2 * ai ** (e2 - 1.0) * np.sign(si) / h[i]
+        si = u[i] / h[i]
+        ai = abs(si)
+        e2 = 2.0 * e[i]
+        S += ai**e2
+        grad[i] = e2 * ai ** (e2 - 1.0) * np.sign(si) / h[i]
     return S
 
 
@@ -140,17 +139,8 @@ def _slope(N, U, lam, h, e):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def _minimiser(N, U, h, e, quadric, bisection_steps, newton_steps):  # type: ignore[no-untyped-def]
-    """lambda* in [0, 1] minimising S(N + lambda U)."""
-    if quadric:
-        num = 0.0
-        den = 0.0
-        for i in range(3):
-            w = 1.0 / (h[i] * h[i])
-            num += U[i] * w * N[i]
-            den += U[i] * w * U[i]
-        lam = -num / den if den > 0.0 else 0.0  # eq. 6
-        return min(max(lam, 0.0), 1.0)  # eqs. 7-8
+def _minimiser(N, U, h, e, bisection_steps, newton_steps):  # type: ignore[no-untyped-def]
+    """lambda* in [0, 1] minimising S(N + lambda U) for a non-quadric hyperquadric."""
     # S(lambda) is convex: its slope is monotone. Bisection on the slope's sign to a
     # 2^-20 bracket, then Newton steps kept inside the bracket (safeguarded).
     if _slope(N, U, 0.0, h, e)[0] >= 0.0:
@@ -228,9 +218,9 @@ def _pairs(a, b, center, rotation, aligned, H, W, expo, quadric, bisection_steps
                 N[0], N[1], N[2] = n0, n1, n2
                 U[0], U[1], U[2] = v0, v1, v2
                 h = H[li, o]
-                t = _minimiser(N, U, h, expo[o], False, bisection_steps, newton_steps)
+                t = _minimiser(N, U, h, expo[o], bisection_steps, newton_steps)
                 u[0], u[1], u[2] = n0 + t * v0, n1 + t * v1, n2 + t * v2
-                S[li, o] = _value(u, h, expo[o], False, g)
+                S[li, o] = _value(u, h, expo[o], g)
                 u0, u1, u2 = u[0], u[1], u[2]
                 g0, g1, g2 = g[0], g[1], g[2]
             lam[li, o] = t
@@ -264,7 +254,7 @@ def _points(x, center, rotation, aligned, h_link, w_link, expo, quadric
                 g0, g1, g2 = 2.0 * w0 * u0, 2.0 * w1 * u1, 2.0 * w2 * u2
             else:  # eq. 1
                 u[0], u[1], u[2] = u0, u1, u2
-                S[p, o] = _value(u, h_link[o], expo[o], False, g)
+                S[p, o] = _value(u, h_link[o], expo[o], g)
                 g0, g1, g2 = g[0], g[1], g[2]
             if not aligned[o]:
                 g0, g1, g2 = _world(R, g0, g1, g2)

@@ -4,15 +4,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ConfigError
-from ..frame import Frame
-from .base import Task, TaskTerm
+from .base import Task
 from .repulsion import DynamicRepulsion
+
+if TYPE_CHECKING:
+    from ..state import CycleState
 
 
 @dataclass
@@ -44,6 +46,7 @@ class LinkAvoidance(Task):
     profile: Literal["tanh", "printed"] = "tanh"
     repulsion: DynamicRepulsion | None = None
     weight: float = 1.0
+    trusted = True
 
     def __post_init__(self) -> None:
         if not self.threshold > 0:
@@ -52,6 +55,7 @@ class LinkAvoidance(Task):
             raise ConfigError("LinkAvoidance.v_max", self.v_max, "a speed >= 0 [m/s]")
         if self.profile not in ("tanh", "printed"):
             raise ConfigError("LinkAvoidance.profile", self.profile, "'tanh' or 'printed'")
+        self._empty: NDArray[np.float64] | None = None
 
     def speed(self, S: float) -> float:
         """|x0_dot| [m/s] at pseudo-distance S (eq. 23)."""
@@ -68,15 +72,47 @@ class LinkAvoidance(Task):
         """Whether the task acts at the closest pair's pseudo-distance S."""
         return S < self.threshold if self.profile == "tanh" else S > self.threshold
 
-    def compute(self, frame: Frame) -> TaskTerm:
-        li, oi, S = frame.closest_pair()
-        if li < 0 or not self.active(S):
-            return TaskTerm.empty(frame.robot.nv)
-        g = frame.pairs.grad[li, oi]
-        # eq. 23: speed(S) along n = grad S / |grad S|
-        x0_dot: NDArray[np.float64] = g * (self.speed(S) / max(math.sqrt(float(g @ g)), 1e-12))
-        if self.repulsion is not None:
-            x0_dot = x0_dot + self.repulsion.adjustment(frame, frame.ee_command)  # eq. 20
-        lam = float(frame.pairs.lam[li, oi])
-        J0 = (1.0 - lam) * frame.J_a[li] + lam * frame.J_b[li]  # eq. 13, lambda* held fixed
-        return TaskTerm(J0, x0_dot)
+    @property
+    def activation_zone(self) -> float:
+        """The S below which this task acts (coherent profile)."""
+        return float(self.threshold)
+
+    def _closest(self, state: CycleState) -> tuple[int, int, float] | None:
+        """The closest pair (link, obstacle, S) when the task acts this cycle, else None."""
+        li, oi, S = state.closest_pair()
+        return None if li < 0 or not self.active(S) else (li, oi, S)
+
+    def compute_error(self, state: CycleState) -> None:
+        return None  # a velocity task: the closest point's velocity, no position error
+
+    def compute_jacobian(self, state: CycleState) -> NDArray[np.float64]:
+        """J0 (3, nv) of the closest material point, lambda* held fixed (eq. 13); (0, nv)
+        when inactive."""
+        pair = state.memo(self, self._closest)
+        if pair is None:
+            return self._none(state.robot.nv)
+        li, oi, _ = pair
+        lam = float(state.pairs.lam[li, oi])
+        return (1.0 - lam) * state.J_a[li] + lam * state.J_b[li]  # type: ignore[no-any-return]
+
+    def compute_feedforward(self, state: CycleState) -> NDArray[np.float64]:
+        """x0_dot (3,) [m/s] (eq. 23): speed(S) along n = grad S / |grad S|."""
+        pair = state.memo(self, self._closest)
+        if pair is None:
+            return np.zeros(0)
+        li, oi, S = pair
+        g = state.pairs.grad[li, oi]
+        return g * (self.speed(S) / max(math.sqrt(float(g @ g)), 1e-12))  # type: ignore[no-any-return]
+
+    def compute_adjustment(self, state: CycleState, nominal: NDArray[np.float64]
+                           ) -> NDArray[np.float64] | None:
+        if self.repulsion is None or nominal.shape[0] == 0:
+            return None
+        return self.repulsion.adjustment(state)  # eq. 20: x_c = x0_dot + Delta x_adj
+
+    def _none(self, nv: int) -> NDArray[np.float64]:
+        A = self._empty
+        if A is None or A.shape[1] != nv:
+            A = self._empty = np.zeros((0, nv))
+            A.flags.writeable = False
+        return A

@@ -2,15 +2,18 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ConfigError
-from ..frame import Frame
-from .base import Task, TaskTerm
+from .base import Task
+
+if TYPE_CHECKING:
+    from ..state import CycleState
 
 
 @dataclass
@@ -20,7 +23,8 @@ class Posture(Task):
 
     Attributes:
         target: ``"center"`` (middle of the joint range), ``"initial"`` (the run's start
-            configuration, ``frame.q0``) or an explicit (nq,) posture [rad].
+            configuration, ``state.q_start``: the first one the
+            controller saw) or an explicit (nq,) posture [rad].
         gain: [1/s].
         weight: weight inside its priority level.
     """
@@ -29,27 +33,55 @@ class Posture(Task):
     gain: float = 1.0
     weight: float = 1.0
 
+    trusted = True
+
     def __post_init__(self) -> None:
-        self._frame: Frame | None = None  # what _q_ref, _scale and _A were computed for
+        self._robot: object = None  # what _q_ref, _scale and _A were computed for
         if isinstance(self.target, str) and self.target not in ("center", "initial"):
             raise ConfigError("Posture.target", self.target, "'center', 'initial' or a posture")
+        if not isinstance(self.target, str):
+            try:
+                t = np.asarray(self.target, dtype=float)
+            except (TypeError, ValueError):
+                raise ConfigError("Posture.target", self.target,
+                                  "'center', 'initial' or joint positions [rad]") from None
+            if t.ndim != 1 or not np.all(np.isfinite(t)):
+                raise ConfigError("Posture.target", self.target, "finite joint positions [rad]")
+        if not (isinstance(self.gain, (int, float)) and math.isfinite(self.gain)
+                and self.gain >= 0):
+            raise ConfigError("Posture.gain", self.gain, "a finite rate >= 0 [1/s]")
 
-    def compute(self, frame: Frame) -> TaskTerm:
-        robot = frame.robot
-        if self._frame is not frame:  # once per run (a run has one frame)
-            self._frame = frame
-            if isinstance(self.target, str) and self.target == "center":
-                lo, hi = robot.q_lower, robot.q_upper
-                self._q_ref = np.where(np.isfinite(lo + hi), 0.5 * (lo + hi), 0.0)
-            elif isinstance(self.target, str):
-                self._q_ref = frame.q0 if frame.q0 is not None else frame.q.copy()
-            else:
-                self._q_ref = np.asarray(self.target, dtype=float)
-            span = robot.q_upper - robot.q_lower
-            self._scale = np.where(np.isfinite(span) & (span > 0), 1.0 / span, 1.0)
-            self._A = np.diag(self._scale)
-        b = self._scale * self.gain * (self._q_ref - frame.q)
-        return TaskTerm(self._A, b)
+    def _constants(self, state: CycleState) -> None:
+        robot = state.robot
+        if self._robot is robot:  # once per robot
+            return
+        if isinstance(self.target, str) and self.target == "center":
+            lo, hi = robot.q_lower, robot.q_upper
+            self._q_ref: NDArray[np.float64] | None = np.where(np.isfinite(lo + hi),
+                                                               0.5 * (lo + hi), 0.0)
+        elif isinstance(self.target, str):
+            self._q_ref = None  # the controller's start configuration, read every cycle
+        else:
+            q_ref = np.asarray(self.target, dtype=float)
+            if q_ref.shape != (robot.nq,):
+                raise ConfigError("Posture.target", self.target,
+                                  f"{robot.nq} joint positions for {robot.name!r}")
+            self._q_ref = q_ref
+        span = robot.q_upper - robot.q_lower
+        self._scale = np.where(np.isfinite(span) & (span > 0), 1.0 / span, 1.0)
+        self._A = np.diag(self._scale)
+        self._A.flags.writeable = False
+        self._robot = robot
+
+    def compute_error(self, state: CycleState) -> NDArray[np.float64]:
+        """(q - q_ref) / range (nq,), every joint counted alike."""
+        self._constants(state)
+        q_ref = state.q_start if self._q_ref is None else self._q_ref
+        return self._scale * (state.q - q_ref)  # type: ignore[no-any-return]
+
+    def compute_jacobian(self, state: CycleState) -> NDArray[np.float64]:
+        self._constants(state)
+        return self._A
 
 
 @dataclass
@@ -62,16 +94,25 @@ class Damping(Task):
     """
 
     weight: float = 1.0
-    regularizer: bool = True
+    regularizer = True
+    trusted = True
 
     def __post_init__(self) -> None:
-        self._term: TaskTerm | None = None
+        self._eye: NDArray[np.float64] | None = None
+        self._zero: NDArray[np.float64] | None = None
 
-    def compute(self, frame: Frame) -> TaskTerm:
-        nv = frame.robot.nv
-        term = self._term
-        if term is None or term.A.shape[1] != nv:  # the same rows every cycle: made once
-            A, b = np.eye(nv), np.zeros(nv)
-            A.flags.writeable = b.flags.writeable = False
-            term = self._term = TaskTerm(A, b)
-        return term
+    def compute_error(self, state: CycleState) -> None:
+        return None  # a velocity task: q_dot ~ 0
+
+    def compute_jacobian(self, state: CycleState) -> NDArray[np.float64]:
+        nv = state.robot.nv
+        A = self._eye
+        if A is None or A.shape[1] != nv:  # the same rows every cycle: made once
+            A = self._eye = np.eye(nv)
+            A.flags.writeable = False
+            self._zero = np.zeros(nv)
+            self._zero.flags.writeable = False
+        return A
+
+    def compute_feedforward(self, state: CycleState) -> NDArray[np.float64] | None:
+        return self._zero  # q_dot ~ 0 (made once with the Jacobian)

@@ -18,14 +18,23 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
+from dataclasses import field as dataclass_field
+from typing import TYPE_CHECKING, Literal, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ConfigError
-from ..frame import Frame
-from ..jit import kernel
+from ..kernels import kernel
+
+if TYPE_CHECKING:
+    from ..state import CycleState
+
+
+class Driver(Protocol):
+    """What drives the field: anything with a nominal end-effector velocity."""
+
+    def nominal(self, state: CycleState) -> NDArray[np.float64]: ...
 
 
 @dataclass
@@ -42,6 +51,9 @@ class DynamicRepulsion:
             Delta x_adj back on itself and chatters).
         max_speed: cap on |Delta x_adj| [m/s].
         min_S: floor on S_p in the field (keeps it finite inside an obstacle).
+        drive: the task whose nominal end-effector velocity is the field's ``"command"``
+            velocity (a :class:`~taskqp.tasks.Tracking` sets itself when it owns the field;
+            eq. 25 as printed gives its tracking task here). None: the reference velocity.
     """
 
     beta: float = 2.0
@@ -51,6 +63,7 @@ class DynamicRepulsion:
     velocity: Literal["command", "measured"] = "command"
     max_speed: float = 0.5
     min_S: float = 0.05
+    drive: Driver | None = dataclass_field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not self.beta >= 1:
@@ -80,20 +93,36 @@ class DynamicRepulsion:
                       float(self.beta), float(self.threshold), float(self.min_S),
                       self.cutoff == "smooth")
 
-    def adjustment(self, frame: Frame, v_command: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Delta x_adj (3,) [m/s] at the frame's end effector; also stored in frame.force."""
-        if frame.n_obstacles == 0:
+    def adjustment(self, state: CycleState, v_command: NDArray[np.float64] | None = None
+                   ) -> NDArray[np.float64]:
+        """Delta x_adj (3,) [m/s] at the state's end effector, computed once a cycle (this
+        object owns it; every task that uses the field gets the same value). The field's
+        velocity is the drive's nominal command (``v_command`` when the drive itself asks),
+        the reference velocity when there is no drive, or the measured end-effector velocity
+        with ``velocity="measured"``."""
+        return state.memo(self, lambda s: self._compute(s, v_command))
+
+    def _compute(self, state: CycleState, v_command: NDArray[np.float64] | None
+                 ) -> NDArray[np.float64]:
+        if state.n_obstacles == 0:
             return np.zeros(3)
-        S, grad = frame.ee_pseudo_distance()
+        S, grad = state.ee_pseudo_distance()
         if self.velocity == "measured":
-            v = frame.J_ee @ frame.qdot_prev
-        else:
+            v = state.J_ee @ state.qdot
+        elif v_command is not None:
             v = v_command
-        dx = _adjustment(frame.x_ee, v, S, grad, frame.field.center, float(self.beta),
-                         float(self.threshold), float(self.min_S), self.cutoff == "smooth",
-                         float(self.scale), float(self.max_speed))
-        frame.force = dx
-        return dx
+        elif self.drive is not None:
+            v = self.drive.nominal(state)
+        else:
+            v = state.xd_dot
+        return _adjustment(state.x_ee, v, S, grad, state.world.center, float(self.beta),  # type: ignore[no-any-return]
+                           float(self.threshold), float(self.min_S), self.cutoff == "smooth",
+                           float(self.scale), float(self.max_speed))
+
+    @property
+    def activation_zone(self) -> float:
+        """The S below which this field acts."""
+        return float(self.threshold)
 
 
 @kernel

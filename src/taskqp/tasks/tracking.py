@@ -4,15 +4,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ConfigError
-from ..frame import Frame
-from ..jit import kernel
-from .base import Task, TaskTerm
+from ..kernels import kernel
+from .base import Task
 from .repulsion import DynamicRepulsion
+
+if TYPE_CHECKING:
+    from ..state import CycleState
 
 
 def _gain3(name: str, value: ArrayLike) -> NDArray[np.float64]:
@@ -51,15 +54,18 @@ def ConstantGain(k: float | ArrayLike) -> AdaptiveGain:
 
 @dataclass
 class Tracking(Task):
-    """Track the scenario's reference with the end-effector position.
+    """Track the target with the end-effector position.
 
-    Desired end-effector velocity (eq. 22, with eq. 24 e = x_d - x):
+    Error e = x_ee - x_d (3,) [m] (the paper's eq. 24 with the opposite sign), Jacobian J_ee
+    (eq. 12), and the desired end-effector velocity (eq. 22)
 
-        x_ce = xd_dot + K_e e  (+ Delta x_adj when ``repulsion`` is set: the coherent reading)
+        x_ce = xd_dot + K_e (x_d - x_ee)  (+ Delta x_adj when ``repulsion`` is set: the coherent
+        reading of eq. 25)
 
     Attributes:
         gain: the error gain K_e.
-        repulsion: optional dynamic repulsive field added to the end-effector reference.
+        repulsion: optional dynamic repulsive field added to the end-effector velocity; this
+            task drives it (its nominal velocity xd_dot + K_e e is the field's v).
         max_feedback: cap on |K_e e| [m/s] (None: no cap). A large error (after going round
             an obstacle) then returns at a bounded speed instead of saturating the joints.
         weight: weight inside its priority level.
@@ -69,37 +75,52 @@ class Tracking(Task):
     repulsion: DynamicRepulsion | None = None
     max_feedback: float | None = None
     weight: float = 1.0
+    trusted = True
 
     def __post_init__(self) -> None:
         if self.max_feedback is not None and not self.max_feedback > 0:
             raise ConfigError("Tracking.max_feedback", self.max_feedback, "a speed > 0 [m/s]")
+        if self.repulsion is not None and self.repulsion.drive is None:
+            self.repulsion.drive = self
 
-    def command(self, frame: Frame) -> NDArray[np.float64]:
-        """xd_dot + K_e e (3,) [m/s]: the nominal end-effector velocity (eq. 22)."""
+    def compute_error(self, state: CycleState) -> NDArray[np.float64]:
+        return state.x_ee - state.x_d
+
+    def compute_jacobian(self, state: CycleState) -> NDArray[np.float64]:
+        return state.J_ee  # eq. 12: x_dot = J q_dot
+
+    def compute_feedforward(self, state: CycleState) -> NDArray[np.float64]:
+        return state.xd_dot
+
+    def compute_feedback(self, state: CycleState, error: NDArray[np.float64]
+                         ) -> NDArray[np.float64]:
+        """K_e (x_d - x_ee) (3,) [m/s] (eqs. 24, 26), capped at ``max_feedback``."""
         cap = math.inf if self.max_feedback is None else float(self.max_feedback)
-        return _command(frame.x_d, frame.x_ee, frame.xd_dot, self.gain.k0, self.gain.k, cap)
+        return _feedback(error, self.gain.k0, self.gain.k, cap)
 
-    def compute(self, frame: Frame) -> TaskTerm:
-        v = self.command(frame)
-        frame.ee_command = v
-        if self.repulsion is not None:
-            v = v + self.repulsion.adjustment(frame, v)  # eq. 20 applied at the end effector
-        return TaskTerm(frame.J_ee, v, b_ff=frame.xd_dot)  # eq. 12: x_dot = J q_dot
+    def compute_adjustment(self, state: CycleState, nominal: NDArray[np.float64]
+                           ) -> NDArray[np.float64] | None:
+        if self.repulsion is None:
+            return None
+        return self.repulsion.adjustment(state, nominal)  # eq. 20 at the end effector
+
+    def nominal(self, state: CycleState) -> NDArray[np.float64]:
+        """xd_dot + K_e e (3,) [m/s]: the nominal end-effector velocity (eq. 22)."""
+        return state.xd_dot + self.compute_feedback(state, self.compute_error(state))
 
 
 @kernel
-def _command(x_d, x_ee, xd_dot, k0, k, cap):  # type: ignore[no-untyped-def]
-    """xd_dot + K_e e with K_e = diag(k0 + k |e|) (eqs. 22, 24, 26), |K_e e| capped at cap."""
+def _feedback(e, k0, k, cap):  # type: ignore[no-untyped-def]
+    """K_e (-e) with K_e = diag(k0 + k |e|) (eqs. 24, 26) for e = x_ee - x_d, |K_e e| capped
+    at cap."""
     fb = np.empty(3)
     n2 = 0.0
     for i in range(3):
-        e = x_d[i] - x_ee[i]  # eq. 24
-        fb[i] = (k0[i] + k[i] * abs(e)) * e  # eq. 26
+        ep = -e[i]  # eq. 24: x_d - x_ee
+        fb[i] = (k0[i] + k[i] * abs(ep)) * ep  # eq. 26
         n2 += fb[i] * fb[i]
-    scale = 1.0
     if n2 > cap * cap:
         scale = cap / math.sqrt(n2)
-    out = np.empty(3)
-    for i in range(3):
-        out[i] = xd_dot[i] + scale * fb[i]  # eq. 22
-    return out
+        for i in range(3):
+            fb[i] *= scale
+    return fb

@@ -13,10 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..geometry import Hyperquadric, clearance
-from ..geometry.segment import PairField
-from ..reference import Circle
-from ..robot import RobotModel, load_robot
+from ...geometry import Hyperquadric, clearance
+from ...geometry.segment import PairField
+from ...world import World
+from ...reference import Circle
+from ...robot import RobotModel, load_robot
 from ..scenario import Scenario
 
 KINDS = ("sphere", "ellipsoid", "hyperquadric")
@@ -118,7 +119,7 @@ def make_scene(spec: SceneSpec) -> tuple[Scenario, dict[str, object]]:
                                                  + rng.uniform(0.08, 0.2))
             o = _obstacle(rng, f"{kind}_{j}", kind, c)
             gap = clearance(a[None], b[None], robot.radii, [o])[0].min()
-            S = PairField([o], robot.radii).evaluate(a, b).S.min()
+            S = PairField(World([o]), robot.radii).evaluate(a, b).S.min()
             if gap > CLEAR_AT_START and S > S_AT_START:
                 obstacles.append(o)
                 placed.append(f"{kind}@{where}")
@@ -127,7 +128,7 @@ def make_scene(spec: SceneSpec) -> tuple[Scenario, dict[str, object]]:
             raise InvalidScene(f"no place for obstacle {j} ({kind} near the {where}) clear of "
                                "the arm at q0")
     duration = spec.duration if spec.duration is not None else period
-    from ..errors import TaskqpError
+    from ...errors import TaskqpError
 
     try:
         sc = Scenario(name=f"sweep_{spec.seed}_{spec.index}", robot=robot, q0=q0,

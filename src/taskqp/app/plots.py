@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .simulate import Result  # noqa: E402
+from .result import Result  # noqa: E402
 
 
 def compare_figure(results: Sequence[Result], path: str | Path) -> Path:
@@ -38,11 +38,12 @@ def compare_figure(results: Sequence[Result], path: str | Path) -> Path:
     ax_p.set(xlabel="x [m]", ylabel="y [m]", title="end-effector path (top view)")
     ax_p.set_aspect("equal")
     ax_p.legend(fontsize=8, loc="best")
-    ax_s.axhline(sc.threshold, color="gray", ls="--", lw=1, label=f"threshold S = {sc.threshold:g}")
+    zone = results[0].stack.activation_zone() or 3.0
+    ax_s.axhline(zone, color="gray", ls="--", lw=1, label=f"threshold S = {zone:g}")
     ax_s.axhline(0.0, color="black", lw=1, label="contact S = 0")
     ax_s.set(xlabel="time [s]", ylabel="min pseudo-distance S [-]",
              title="minimum pseudo-distance (all links, all obstacles)")
-    ax_s.set_ylim(-1.2, max(3 * sc.threshold, 1.0))
+    ax_s.set_ylim(-1.2, max(3 * zone, 1.0))
     ax_s.legend(fontsize=8)
     ax_e.set(xlabel="time [s]", ylabel="|x_d - x| [mm]", title="tracking error")
     ax_e.legend(fontsize=8)

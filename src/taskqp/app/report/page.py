@@ -9,7 +9,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .claims import Claim
-from .runs import LABELS, SENSITIVITY, SENSITIVITY_STACKS, STACKS, Plan, sensitivity_key
+from .runs import D_PM, LABELS, SENSITIVITY, SENSITIVITY_STACKS, STACKS, Plan, sensitivity_key
 
 Run = dict[str, Any]
 
@@ -82,7 +82,7 @@ def render(meta: dict[str, Any], plan: Plan, runs: dict[str, Run], claims: list[
         f"{1e3 * sc.reference.radius:.0f} mm around {tuple(float(v) for v in sc.reference.center)} "
         f"m, one turn in {sc.reference.period:g} s, among {len(sc.obstacles)} spheres of radius "
         f"{1e3 * float(o3.semi_axes[0]):.0f} mm; links are capsules of radius {1e3 * r_link:.0f} "
-        f"mm, so R_s = {1e3 * R_s:.0f} mm. Threshold d_pm = {sc.threshold:g} read as a bound "
+        f"mm, so R_s = {1e3 * R_s:.0f} mm. Threshold d_pm = {D_PM:g} read as a bound "
         f"on S. Main runs: dt = {dtm:g} s, the scenario file's smooth (quintic) timing law; "
         "\"constant speed\" runs use a constant angular speed, as the paper's timings suggest. "
         "Collisions are judged on the Euclidean clearance of the capsules on a grid fine enough "
@@ -179,7 +179,7 @@ def render(meta: dict[str, Any], plan: Plan, runs: dict[str, Run], claims: list[
     # -- threshold
     rows = []
     for name, _ in STACKS:
-        rows.append([LABELS[name], f"S < {sc.threshold:g} (bound on S)"] + _outcome(runs[name]))
+        rows.append([LABELS[name], f"S < {D_PM:g} (bound on S)"] + _outcome(runs[name]))
         rows.append([LABELS[name], "S < 9 (d_pm^2, eq. 11 literally)"]
                     + _outcome(runs[f"{name}@threshold=9"]))
     for key, what in (("qp@bound=3", "QP, hard bound S >= 3"),
@@ -218,13 +218,13 @@ def render(meta: dict[str, Any], plan: Plan, runs: dict[str, Run], claims: list[
         for s in SENSITIVITY_STACKS:
             own = plan.base_params[s].get(param)
             if param == "threshold":
-                own = sc.threshold
+                own = D_PM
             base.append(cell(runs[s]) if own is not None and np.any(own) else "n/a")
         own_text = {s: plan.base_params[s].get(param) for s in SENSITIVITY_STACKS}
         own_text = {s: v for s, v in own_text.items() if v is not None and np.any(v)}
         shown = sorted({"(" + ", ".join(f"{x:g}" for x in v) + ")" if isinstance(v, np.ndarray)
                         else f"{v:g}" for v in own_text.values()})
-        rows.append([what, "own: " + (f"{sc.threshold:g}" if param == "threshold"
+        rows.append([what, "own: " + (f"{D_PM:g}" if param == "threshold"
                                       else ", ".join(shown))] + base)
         for v in values[:1] if plan.quick else values:
             vt = f"x{v[1]:g}" if isinstance(v, tuple) else f"{v:g}"

@@ -72,7 +72,7 @@ def build(out: str | Path = "docs", quick: bool = False, jobs: int | None = None
     """Run the plan and write the page, its data and its figures under ``out``."""
     from ..config import load_scenario
     from ..plots import compare_figure
-    from ..simulate import Result
+    from ..result import Result
 
     out = Path(out)
     t0 = time.perf_counter()
@@ -95,7 +95,7 @@ def build(out: str | Path = "docs", quick: bool = False, jobs: int | None = None
         "tracking_error": figures.tracking_error(sc, main, fig_dir / "tracking_error.png", bound),
         "joint_angles": figures.joint_angles(sc, main, fig_dir / "joint_angles.png"),
         "repulsion": figures.repulsion(
-            sc, [r for r in main if np.any(r["series"]["force"])], fig_dir / "repulsion.png"),
+            sc, [r for r in main if np.any(r["series"]["repulsion"])], fig_dir / "repulsion.png"),
         "step_size": figures.step_size(
             {name: {(dt, tm): runs[p.dt_key(name, dt, tm)] for dt in p.dts
                     for tm in ("smooth", "constant")} for name, _ in STACKS},
@@ -109,8 +109,8 @@ def build(out: str | Path = "docs", quick: bool = False, jobs: int | None = None
         st = load_stack(r["spec"]["tasks"], sc)
         s = r["series"]
         overview.append(Result(sc, st, s["t"], s["q"], s["qdot"], s["x_ee"], s["x_d"],
-                               s["S_min"], s["force"], np.zeros(0), np.zeros(0),
-                               np.zeros(0, bool), np.zeros(0, bool), r["metrics"]))
+                               s["S_min"], s["repulsion"], np.zeros(0), np.zeros(0),
+                               np.zeros(0, bool), np.zeros(0, bool), metrics=r["metrics"]))
     paths["overview"] = compare_figure(overview, fig_dir / "overview.png")
 
     book = Book(runs)

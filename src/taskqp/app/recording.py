@@ -4,10 +4,10 @@ Entities (all under two roots, with a default blueprint stored in the file):
 
 * ``world/obstacles`` (static ellipsoids), ``world/reference`` (static desired path),
   ``world/arm`` (link capsules), ``world/ee`` and ``world/ee_desired`` (points),
-  ``world/ee_path`` (the actual path so far), ``world/force`` (the repulsive adjustment as
+  ``world/ee_path`` (the actual path so far), ``world/repulsion`` (the repulsive adjustment as
   an arrow at the end effector);
 * ``plots/tracking_error`` (|e|, e_x, e_y, e_z [m]), ``plots/pseudo_distance`` (minimum S per
-  obstacle and the threshold), ``plots/joints`` (q [rad]), ``plots/force`` ([m/s]),
+  obstacle and the threshold), ``plots/joints`` (q [rad]), ``plots/repulsion`` ([m/s]),
   ``plots/cycle_time_us`` (whole cycle and the solve alone), ``plots/infeasible`` (1 on
   cycles where the solver failed), ``plots/guard`` (the output guard's correction [rad/s] on
   the cycles where it changed the command; 1000 where the command was not finite).
@@ -29,7 +29,7 @@ import rerun.blueprint as rrb
 from numpy.typing import NDArray
 
 if TYPE_CHECKING:
-    from .simulate import Result
+    from .result import Result
 
 ARM_EVERY = 10  # log the 3D arm every 10 cycles (100 Hz at dt = 1 ms)
 PATH_EVERY = 100  # the end-effector path so far, every 100 cycles (its strip grows each time)
@@ -132,7 +132,7 @@ class Recorder:
             ("plots/tracking_error", rr.SeriesLines(names=["|e|", "e_x", "e_y", "e_z"])),
             ("plots/pseudo_distance", rr.SeriesLines(names=[*names, "threshold"])),
             ("plots/joints", rr.SeriesLines(names=sc.robot.joint_names)),
-            ("plots/force", rr.SeriesLines(names=["x", "y", "z"])),
+            ("plots/repulsion", rr.SeriesLines(names=["x", "y", "z"])),
             ("plots/cycle_time_us", rr.SeriesLines(names=["cycle (frame + solve)", "solve"])),
             ("plots/infeasible", rr.SeriesPoints(names=["infeasible"])),
             ("plots/guard", rr.SeriesPoints(names=["guard correction"])),
@@ -165,10 +165,11 @@ class Recorder:
         send("plots/tracking_error", indexes=idx, columns=rr.Scalars.columns(
             scalars=np.column_stack([np.linalg.norm(e, axis=1), e])))
         if sc.obstacles:
-            S = np.column_stack([res.S_min[k], np.full(len(k), sc.threshold)])
+            zone = res.stack.activation_zone()
+            S = np.column_stack([res.S_min[k], np.full(len(k), np.nan if zone is None else zone)])
             send("plots/pseudo_distance", indexes=idx, columns=rr.Scalars.columns(scalars=S))
         send("plots/joints", indexes=idx, columns=rr.Scalars.columns(scalars=res.q[k]))
-        send("plots/force", indexes=idx, columns=rr.Scalars.columns(scalars=res.force[k]))
+        send("plots/repulsion", indexes=idx, columns=rr.Scalars.columns(scalars=res.repulsion[k]))
         send("plots/cycle_time_us", indexes=idx, columns=rr.Scalars.columns(
             scalars=np.column_stack([res.cycle_time[k], res.solve_time[k]]) * 1e6))
         bad = k[~res.ok[k]]
@@ -187,8 +188,8 @@ class Recorder:
         send("world/ee", indexes=idx, columns=rr.Points3D.columns(positions=res.x_ee[k]))
         send("world/ee_desired", indexes=idx,
              columns=rr.Points3D.columns(positions=res.x_d[k]))
-        send("world/force", indexes=idx, columns=rr.Arrows3D.columns(
-            origins=res.x_ee[k], vectors=res.force[k] * FORCE_VIS_SCALE))
+        send("world/repulsion", indexes=idx, columns=rr.Arrows3D.columns(
+            origins=res.x_ee[k], vectors=res.repulsion[k] * FORCE_VIS_SCALE))
         # the 3D arm, every ARM_EVERY cycles
         ka = k[k % ARM_EVERY == 0]
         if len(ka):

@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
-from .errors import ConfigError, TaskqpError
+from ..errors import ConfigError, TaskqpError
 from .files import write_json
 
 DEFAULT_SCENARIO = "paper_iiwa14"
@@ -139,9 +139,10 @@ def summary(m: dict[str, Any]) -> str:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from . import load_scenario, load_stack, simulate
-    from .jit import warm_up
+    from .config import load_scenario, load_stack
     from .recording import Recorder
+    from .simulate import simulate
+    from .warmup import warm_up
 
     sc = load_scenario(args.scenario, dt=args.dt, duration=args.duration)
     st = load_stack(args.tasks, sc, solver=args.solver).configure(_settings(args.set))
@@ -201,9 +202,10 @@ class _StopFlag:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    from . import load_scenario, load_stack, simulate
-    from .jit import warm_up
+    from .config import load_scenario, load_stack
     from .plots import compare_figure
+    from .simulate import simulate
+    from .warmup import warm_up
 
     sc = load_scenario(args.scenario, dt=args.dt, duration=args.duration)
     results = []
@@ -259,7 +261,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     from .config import resolve
-    from .robot import load_robot
+    from ..robot import load_robot
     from .sweep import specs, sweep
     from .sweep.scenes import SceneSpec
 
@@ -301,7 +303,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 def _one_scene(spec, out: Path) -> int:  # type: ignore[no-untyped-def]
     """``--scene K``: the scene of a sweep alone, with metrics.json and a recording."""
-    from . import load_stack, simulate
+    from .config import load_stack
+    from .simulate import simulate
     from .recording import record
     from .sweep.scenes import InvalidScene, make_scene
 
@@ -328,7 +331,7 @@ def cmd_list(args: argparse.Namespace) -> int:
     from .config import available
 
     if args.tasks:
-        from . import load_scenario, load_stack
+        from .config import load_scenario, load_stack
 
         st = load_stack(args.tasks, load_scenario())
         print(f"parameters of {st.name} (taskqp run --tasks {args.tasks} --set NAME=VALUE):")
@@ -336,8 +339,8 @@ def cmd_list(args: argparse.Namespace) -> int:
             text = "(" + ", ".join(f"{x:g}" for x in v) + ")" if hasattr(v, "tolist") else repr(v)
             print(f"  {k:<32} {text}")
         return 0
-    from .controllers import available_solvers
-    from .robot import BUILTIN, erd_names
+    from ..controllers import available_solvers
+    from ..robot import BUILTIN, erd_names
 
     print("scenarios: " + ", ".join(available("scenarios")))
     print("tasks:     " + ", ".join(available("tasks")))

@@ -14,8 +14,11 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import TaskqpError
+from ...errors import TaskqpError
 from ..metrics import intervals
+
+#: the paper's threshold d_pm read as a bound on S: the activation zone of the shipped stacks
+D_PM = 3.0
 
 SCENARIO = "paper_iiwa14"
 
@@ -49,7 +52,7 @@ class RunSpec:
         tasks: stack file name.
         dt: control period [s] (None: the scenario's).
         timing: reference timing law, "smooth" or "constant" (None: the scenario's).
-        threshold: the scenario's threshold d_pm (None: the scenario's).
+        threshold: the stack's activation zone d_pm (None: the stack's own, D_PM).
         params: ``(("Class.field", value), ...)`` set with Stack.configure; a value
             ``("x", f)`` multiplies the stack's own value by f.
         series: keep the time series (for the figures).
@@ -134,7 +137,8 @@ def _derived(res: Any) -> dict[str, Any]:
     """Figures the claims need that metrics.json does not hold."""
     sc = res.scenario
     err = res.error
-    warn = {o.name: intervals(res.t, res.S_min[:, j] < sc.threshold)
+    zone = res.stack.activation_zone()
+    warn = {o.name: intervals(res.t, res.S_min[:, j] < zone)
             for j, o in enumerate(sc.obstacles)}
     finite = np.all(np.isfinite(res.q), axis=1)
     acc = np.diff(res.qdot, axis=0) / sc.dt if len(res.qdot) > 1 else np.zeros((1, 1))
@@ -156,11 +160,13 @@ def run(spec: RunSpec) -> dict[str, Any]:
     t0 = time.perf_counter()
     out: dict[str, Any] = {"key": spec.key, "spec": dataclasses.asdict(spec)}
     try:
-        sc = load_scenario(spec.scenario, dt=spec.dt, threshold=spec.threshold)
+        sc = load_scenario(spec.scenario, dt=spec.dt)
         if spec.timing is not None:
             sc = dataclasses.replace(sc, reference=dataclasses.replace(sc.reference,
                                                                       timing=spec.timing))
         st = load_stack(spec.tasks, sc)
+        if spec.threshold is not None:
+            st.set_activation_zone(spec.threshold)
         own = st.parameters()
         st.configure({p: (own[p] * v[1] if isinstance(v, tuple) and v and v[0] == "x" else v)
                       for p, v in spec.params})
@@ -173,6 +179,6 @@ def run(spec: RunSpec) -> dict[str, Any]:
     out["derived"] = _derived(res)
     if spec.series:
         out["series"] = {k: getattr(res, k) for k in
-                         ("t", "q", "qdot", "x_ee", "x_d", "S_min", "force")}
+                         ("t", "q", "qdot", "x_ee", "x_d", "S_min", "repulsion")}
     out["wall_time_s"] = time.perf_counter() - t0
     return out

@@ -1,4 +1,5 @@
-"""A scenario: the world a stack runs in (robot, start, obstacles, reference, timing)."""
+"""A scenario: the scene a simulation runs a stack in (robot, start, obstacles, reference,
+timing). Nothing about the controller: its activation zones live in the stack."""
 
 from __future__ import annotations
 
@@ -8,10 +9,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import ConfigError
-from .geometry import Hyperquadric
-from .reference import Reference
-from .robot import RobotModel
+from ..errors import ConfigError
+from ..geometry import Hyperquadric, clearance
+from ..reference import Reference
+from ..robot import RobotModel
+from ..world import World
 
 
 Q0_LIMIT_TOLERANCE = 1e-4  # [rad] the paper's q0 lies 4.9e-6 rad beyond joint 6's limit
@@ -29,8 +31,6 @@ class Scenario:
         reference: end-effector reference x_d(t), xd_dot(t).
         dt: control period [s].
         duration: length of the run [s].
-        threshold: the paper's d_pm as a bound on S (3 = a 0.06 m clearance for the paper's
-            spheres); stacks read it for their activation zones, metrics for "activation".
     """
 
     name: str
@@ -40,7 +40,6 @@ class Scenario:
     reference: Reference | None = None
     dt: float = 1e-3
     duration: float = 3.0
-    threshold: float = 3.0
 
     def __post_init__(self) -> None:
         q0 = np.asarray(self.q0, dtype=float)
@@ -57,9 +56,9 @@ class Scenario:
                 raise ConfigError(name, v, "a positive number of seconds")
         if self.dt > self.duration:
             raise ConfigError("dt", self.dt, f"at most duration = {self.duration} s")
-        names = [o.name for o in self.obstacles]
-        if len(set(names)) != len(names):
-            raise ConfigError("obstacles", names, "distinct obstacle names")
+        if not isinstance(self.obstacles, (list, tuple)):
+            raise ConfigError("obstacles", self.obstacles, "a list of obstacles")
+        self.obstacles = World(self.obstacles).shapes  # checks each obstacle and the names
         self._check_limits()
         self._check_start_clear()
         self._check_reachable()
@@ -77,8 +76,6 @@ class Scenario:
     def _check_start_clear(self) -> None:
         if not self.obstacles:
             return
-        from .geometry import clearance
-
         a, b = self.robot.segments(self.q0)
         c = clearance(a[None], b[None], self.robot.radii, self.obstacles)[0]  # (L, O)
         li, oi = np.unravel_index(int(np.argmin(c)), c.shape)
@@ -89,11 +86,9 @@ class Scenario:
                               f"{self.robot.capsules[li].name} by {-1e3 * c[li, oi]:.1f} mm)")
 
     def _check_reachable(self) -> None:
-        from .metrics import reach_bound
-
         self.robot.ee_position(self.q0)  # places the joints at q0
         base = self.robot.data.oMi[1].translation
-        reach = reach_bound(self.robot)
+        reach = self.robot.reach_bound()
         ts = np.linspace(0.0, self.duration, 200)
         pts = self.reference.sample(ts)
         d = np.linalg.norm(pts - base, axis=1)

@@ -15,11 +15,11 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-from .errors import ConfigError, TaskqpError
+from ..errors import ConfigError, TaskqpError
 from .scenario import Scenario
-from .stack import Stack
+from ..stack import Stack
 
-_PKG = Path(__file__).resolve().parent
+_PKG = Path(__file__).resolve().parent.parent  # the taskqp package
 
 
 def _search_dirs(kind: str) -> list[Path]:

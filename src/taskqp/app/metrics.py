@@ -18,24 +18,15 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from .geometry import clearance
+from ..geometry import clearance
 
 if TYPE_CHECKING:
-    from .simulate import Result
+    from .result import Result
 
 RESOLUTION = 1e-4  # [m] largest capsule motion between two evaluated samples of a close cycle
 MAX_SUBSTEPS = 2000
 
 FORMAT_VERSION = 1
-
-
-def reach_bound(robot: Any) -> float:
-    """Sum of every joint offset plus the largest capsule offset [m]: bounds |p - o_i|."""
-    m = robot.model
-    chain = sum(float(np.linalg.norm(m.jointPlacements[j].translation)) for j in range(1, m.njoints))
-    local = [np.linalg.norm(c.a) for c in robot.capsules] + [
-        np.linalg.norm(c.b) for c in robot.capsules] + [np.linalg.norm(robot.ee_local)]
-    return chain + float(max(local))
 
 
 def fine_clearance(res: Result, resolution: float = RESOLUTION
@@ -51,7 +42,7 @@ def fine_clearance(res: Result, resolution: float = RESOLUTION
     if not obstacles:
         return res.t, c
     dq = np.abs(np.diff(res.q, axis=0)).sum(axis=1)  # (T,)
-    delta = reach_bound(robot) * dq
+    delta = robot.reach_bound() * dq
     close = np.any(c[:-1] + c[1:] <= delta[:, None], axis=1)
     ts, cs = [res.t], [c]
     for k in np.flatnonzero(close):
@@ -83,8 +74,10 @@ def compute_metrics(res: Result, resolution: float = RESOLUTION) -> dict[str, An
     robot = sc.robot
     err = res.error
     dt = sc.dt
-    # first time the arm enters the scenario's activation zone (S below the threshold)
-    active = np.any(res.S_min < sc.threshold, axis=1) if sc.obstacles else np.zeros(len(err), bool)
+    # first time the arm enters the stack's activation zone (S below its threshold)
+    zone = stack.activation_zone()
+    active = (np.any(res.S_min < zone, axis=1) if sc.obstacles and zone is not None
+              else np.zeros(len(err), bool))
     first = int(np.argmax(active)) if np.any(active) else None
     t_fine, c_fine = fine_clearance(res, resolution)
     obstacles = []
@@ -124,7 +117,7 @@ def compute_metrics(res: Result, resolution: float = RESOLUTION) -> dict[str, An
                                            if first != 0 else 0.0),
         },
         "activation": {
-            "threshold": sc.threshold,
+            "threshold": zone,
             "first_time": None if first is None else float(res.t[first]),
             "last_time": None if first is None else float(res.t[np.flatnonzero(active)[-1]]),
         },

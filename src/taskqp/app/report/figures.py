@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..scenario import Scenario  # noqa: E402
-from .runs import LABELS  # noqa: E402
+from .runs import D_PM, LABELS  # noqa: E402
 
 Run = dict[str, Any]
 OBSTACLE_COLORS = ("tab:blue", "tab:green", "tab:red", "tab:purple", "tab:brown")
@@ -97,10 +97,10 @@ def pseudo_distance(sc: Scenario, runs: Sequence[Run], path: Path) -> Path:
         for j, o in enumerate(sc.obstacles):
             ax.plot(s["t"], s["S_min"][:, j], color=OBSTACLE_COLORS[j % len(OBSTACLE_COLORS)],
                     lw=1.3, label=o.name)
-        ax.axhline(sc.threshold, color="gray", ls="--", lw=1,
-                   label=f"threshold d_pm = {sc.threshold:g}")
+        ax.axhline(D_PM, color="gray", ls="--", lw=1,
+                   label=f"threshold d_pm = {D_PM:g}")
         ax.axhline(0.0, color="black", lw=1, label="contact S = 0")
-        ax.set(xlabel="time [s]", ylabel="min S [-]", ylim=(-1.2, 3 * sc.threshold + 1),
+        ax.set(xlabel="time [s]", ylabel="min S [-]", ylim=(-1.2, 3 * D_PM + 1),
                title=_title(run))
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper right")
@@ -157,10 +157,10 @@ def repulsion(sc: Scenario, runs: Sequence[Run], path: Path) -> Path:
                       "Fig. 13)")
     for ax, run in zip(axes, runs):
         s = run["series"]
-        t = s["t"][: len(s["force"])]
+        t = s["t"][: len(s["repulsion"])]
         for i, axis in enumerate("xyz"):
-            ax.plot(t, s["force"][:, i], color=AXIS_COLORS[i], lw=1.2, label=f"Δx_adj,{axis}")
-        ax.plot(t, np.linalg.norm(s["force"], axis=1), color="black", lw=0.8, ls=":",
+            ax.plot(t, s["repulsion"][:, i], color=AXIS_COLORS[i], lw=1.2, label=f"Δx_adj,{axis}")
+        ax.plot(t, np.linalg.norm(s["repulsion"], axis=1), color="black", lw=0.8, ls=":",
                 label="|Δx_adj|")
         ax.set(xlabel="time [s]", ylabel="velocity adjustment [m/s]", title=_title(run))
         ax.grid(alpha=0.3)

@@ -10,10 +10,11 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
-import sys
-import time
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from typing import Callable, Sequence, TypeVar
+
+from ..errors import ConfigError
+from .progress import Progress
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -25,39 +26,6 @@ def default_jobs() -> int:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # not Linux
         return max(1, os.cpu_count() or 1)
-
-
-class Progress:
-    """A progress line on stderr: a bar on a terminal, else a line every 10 % or 30 s."""
-
-    def __init__(self, total: int, what: str, enabled: bool = True) -> None:
-        self.total, self.what, self.enabled = total, what, enabled and total > 0
-        self.done = 0
-        self.t0 = time.perf_counter()
-        self.tty = sys.stderr.isatty()
-        self._last_tenth = -1
-        self._last_line = self.t0
-
-    def step(self, label: str = "") -> None:
-        self.done += 1
-        if not self.enabled:
-            return
-        el = time.perf_counter() - self.t0
-        eta = el / self.done * (self.total - self.done)
-        msg = (f"{self.what} {self.done}/{self.total}  {el:5.0f} s elapsed, ~{eta:4.0f} s left"
-               + (f"  ({label})" if label else ""))
-        if self.tty:
-            n = 24 * self.done // self.total
-            sys.stderr.write(f"\r  [{'#' * n}{'.' * (24 - n)}] {msg[:100]:<100}")
-            if self.done == self.total:
-                sys.stderr.write("\n")
-        else:
-            tenth = 10 * self.done // self.total
-            now = time.perf_counter()
-            if tenth != self._last_tenth or now - self._last_line > 30.0:
-                self._last_tenth, self._last_line = tenth, now
-                sys.stderr.write(f"  {msg}\n")
-        sys.stderr.flush()
 
 
 def run_all(
@@ -81,10 +49,16 @@ def run_all(
     done = {} if done is None else done
     jobs = default_jobs() if jobs is None else jobs
     if jobs < 1:
-        from .errors import ConfigError
-
         raise ConfigError("jobs", jobs, "at least 1 worker process")
-    bar = Progress(len(items), what, progress)
+    bar = Progress(len(items), f"{what}s", progress and len(items) > 0, unit=what)
+    try:
+        return _run(fn, items, jobs, label, done, bar)
+    finally:
+        bar.close()
+
+
+def _run(fn: Callable[[T], R], items: Sequence[T], jobs: int, label: Callable[[T], str],
+         done: dict[int, R], bar: Progress) -> list[R]:
     if jobs == 1 or len(items) <= 1:
         for i, it in enumerate(items):
             done[i] = fn(it)

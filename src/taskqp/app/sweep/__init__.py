@@ -41,7 +41,7 @@ def specs(n: int, seed: int, robots: Sequence[str], tasks: str = "qp", dt: float
 def run_scene(spec: SceneSpec) -> dict[str, Any]:
     """One scene: its row of the sweep table."""
     from ..config import load_stack
-    from ..errors import TaskqpError
+    from ...errors import TaskqpError
     from ..metrics import compute_metrics
     from ..simulate import simulate
 

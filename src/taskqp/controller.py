@@ -1,0 +1,189 @@
+"""The controller a user's loop calls once a cycle.
+
+    ctrl = Controller(stack, robot, world, dt=0.001)      # made once: solvers, buffers
+    while running:
+        world.set_pose("cup", p)                           # the obstacles as they are now
+        res = ctrl.step(q, t, target=(x_d, xd_dot))        # -> a StepResult
+        send_velocity(res.qdot)
+
+:meth:`Controller.step` starts the cycle's :class:`~taskqp.state.CycleState`, lets the stack's
+mode (projection or QP) solve it, passes the command through the output guard and returns
+everything the cycle produced as a :class:`StepResult`: nothing is left to read afterwards.
+The controller keeps only what a controller must remember: its previous command (for the
+acceleration limits and the guard) and the configuration it started from.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Callable, Union
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .controllers.base import LevelStatus
+from .errors import ConfigError
+from .robot import RobotModel
+from .state import CycleState
+from .tasks.repulsion import DynamicRepulsion
+from .world import World
+
+if TYPE_CHECKING:
+    from .stack import Stack
+
+#: a target: a position (3,) [m] (held still), a pair (position (3,), velocity (3,) [m/s]),
+#: or a reference callable t -> (position, velocity) such as :class:`taskqp.Circle`
+Target = Union[ArrayLike, tuple[ArrayLike, ArrayLike], Callable[[float], Any], None]
+
+
+@dataclass(frozen=True, slots=True)
+class StepResult:
+    """Everything one cycle produced.
+
+    Attributes:
+        qdot: (nv,) the joint-velocity command to send [rad/s] (after the output guard).
+        status: the cycle's worst level status: ``"solved"``, ``"softened"``, ``"braked"``
+            or ``"degraded"`` (see :data:`taskqp.controllers.base.LevelStatus`).
+        levels: the status of each priority level, highest first.
+        active: names of the constraints that bind at the command.
+        S_min: (O,) the smallest pseudo-distance of the arm to each obstacle (eq. 9), in the
+            world's order.
+        x_ee: (3,) end-effector position [m]; x_d: (3,) the target position [m].
+        repulsion: (3,) the repulsive adjustment Delta x_adj of this cycle [m/s] (zero when
+            the stack has no repulsive field or it did not act).
+        guard_correction: how far the output guard moved the command [rad/s] (0: not at all;
+            inf: the mode's command was not finite).
+        time: the whole step [s]; solve_time: its share after the inputs were set (tasks,
+            constraints, kinematics they asked for, solver, guard) [s].
+    """
+
+    qdot: NDArray[np.float64]
+    status: LevelStatus
+    levels: tuple[LevelStatus, ...]
+    active: tuple[str, ...]
+    S_min: NDArray[np.float64]
+    x_ee: NDArray[np.float64]
+    x_d: NDArray[np.float64]
+    repulsion: NDArray[np.float64]
+    guard_correction: float
+    time: float
+    solve_time: float
+
+    @property
+    def ok(self) -> bool:
+        """Level 1 was solved as posed (not softened, not braked)."""
+        return self.status in ("solved", "degraded")
+
+    @property
+    def degraded(self) -> bool:
+        return self.status == "degraded"
+
+
+class Controller:
+    """A stack running on one robot in one world, called once a cycle.
+
+    Args:
+        stack: the tasks, constraints and mode (:class:`taskqp.Stack`).
+        robot: the robot model.
+        world: the obstacles; the user's loop moves them with :meth:`World.set_pose` between
+            cycles (None: a world with no obstacles).
+        dt: the control period [s] (barrier rates and acceleration limits depend on it).
+    """
+
+    def __init__(self, stack: Stack, robot: RobotModel, world: World | None = None,
+                 dt: float = 1e-3) -> None:
+        if not (isinstance(dt, (int, float)) and np.isfinite(dt) and dt > 0):
+            raise ConfigError("dt", dt, "a positive control period [s]")
+        if world is None:
+            world = World()
+        if not isinstance(world, World):
+            raise ConfigError("world", world, "a taskqp.World")
+        self.stack, self.robot, self.world, self.dt = stack, robot, world, float(dt)
+        self.state = CycleState(robot, world, dt)
+        self.mode = stack.mode_controller()
+        self.guard = stack.guard
+        self._fields = [c for c in stack.components() if isinstance(c, DynamicRepulsion)]
+        #: names of the stack's constraints (what ``StepResult.active`` can hold)
+        self.constraint_names: tuple[str, ...] = tuple(dict.fromkeys(
+            type(c).__name__ for c in stack.constraints))
+        self._q = np.zeros(robot.nq)
+        self._qd = np.zeros(robot.nv)
+        self._no_S = np.zeros(0)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the previous command and the start configuration (a new run)."""
+        self._prev = np.zeros(self.robot.nv)
+        self._q_start: NDArray[np.float64] | None = None
+
+    def _target(self, target: Target, t: float) -> tuple[NDArray[np.float64],
+                                                         NDArray[np.float64]]:
+        """(x_d (3,), xd_dot (3,)) of this cycle: new arrays, the result keeps them."""
+        if target is None:  # hold the end effector where it is
+            return self.state.x_ee.copy(), np.zeros(3)
+        if callable(target):
+            target = target(t)
+        if isinstance(target, tuple) and len(target) == 2:
+            p, v = target
+        else:
+            p, v = target, 0.0
+        try:
+            x_d, xd_dot = np.empty(3), np.empty(3)
+            x_d[:] = p
+            xd_dot[:] = v
+        except (TypeError, ValueError):
+            raise ConfigError("target", target, "a position (3,) [m], or (position, velocity "
+                              "[m/s]), or a reference t -> (position, velocity)") from None
+        return x_d, xd_dot
+
+    def step(self, q: ArrayLike, t: float, target: Target = None, *,
+             qdot: ArrayLike | None = None) -> StepResult:
+        """One control cycle.
+
+        Args:
+            q: (nq,) measured joint positions [rad].
+            t: time [s] (the reference is evaluated there).
+            target: the end-effector target of this cycle (see :data:`Target`); None holds the
+                end effector where it is.
+            qdot: (nv,) measured joint velocities [rad/s], if the loop has them (the
+                ``"measured"`` repulsion reads them); else the previous command stands in.
+        """
+        t0 = time.perf_counter()
+        robot = self.robot
+        try:
+            self._q[:] = q
+        except (TypeError, ValueError):
+            raise ConfigError("q", q, f"{robot.nq} joint positions [rad] for "
+                              f"{robot.name!r}") from None
+        qd = None
+        if qdot is not None:
+            try:
+                self._qd[:] = qdot
+            except (TypeError, ValueError):
+                raise ConfigError("qdot", qdot, f"{robot.nv} joint velocities [rad/s]") from None
+            qd = self._qd
+        if self._q_start is None:
+            self._q_start = self._q.copy()
+        state = self.state
+        state.begin(self._q, t, self._prev, self._q_start, qd)
+        x_d, xd_dot = self._target(target, t)
+        state.set_target(x_d, xd_dot)
+        t1 = time.perf_counter()
+        sol = self.mode.solve(state)
+        out, corr = sol.qdot, 0.0
+        if self.guard is not None:
+            out, corr = self.guard.apply(state, out)
+        S_min = state.pairs.S.min(axis=0) if state.n_obstacles else self._no_S
+        rep = None
+        for f in self._fields:
+            rep = state.memoized(f)
+            if rep is not None:
+                break
+        out.flags.writeable = False  # the controller's memory of its command: read-only
+        self._prev = out
+        t2 = time.perf_counter()
+        return StepResult(qdot=out, status=sol.status, levels=sol.levels, active=sol.active,
+                          S_min=S_min, x_ee=state.x_ee, x_d=x_d,
+                          repulsion=np.zeros(3) if rep is None else rep,
+                          guard_correction=corr, time=t2 - t0, solve_time=t2 - t1)

@@ -1,0 +1,65 @@
+"""What every controller mode is: one Protocol, one result type.
+
+A mode turns the cycle's state into a joint-velocity command and says how each priority level
+fared. :class:`~taskqp.controllers.projection.ProjectionController` and
+:class:`~taskqp.controllers.qp.QPController` implement it; the user-facing
+:class:`~taskqp.controller.Controller` wraps either with the output guard and the bookkeeping.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Literal, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from ..state import CycleState
+
+#: how one priority level fared this cycle:
+#: "solved" as posed; "softened": level 1's inequality rows had to give (rung 1 of the
+#: ladder); "braked": level 1 could not be solved at all and the command is a brake (rung 2);
+#: "degraded": a lower level failed and the levels above stand; "skipped": the level was not
+#: solved (no rows this cycle, no freedom left, or a level above failed)
+LevelStatus = Literal["solved", "softened", "braked", "degraded", "skipped"]
+
+#: worst first: the status of a whole cycle is the worst of its levels
+SEVERITY: dict[str, int] = {"braked": 4, "softened": 3, "degraded": 2, "solved": 1,
+                            "skipped": 0}
+
+
+@dataclass(frozen=True, slots=True)
+class Solution:
+    """A mode's answer for one cycle.
+
+    Attributes:
+        qdot: (nv,) command [rad/s], before the output guard.
+        levels: one status per priority level, highest first.
+        active: names of the constraints that bind at the command (empty in projection mode).
+    """
+
+    qdot: NDArray[np.float64]
+    levels: tuple[LevelStatus, ...]
+    active: tuple[str, ...] = ()
+
+    @property
+    def status(self) -> LevelStatus:
+        """The worst level status ("solved" when every level was solved or skipped)."""
+        worst: LevelStatus = "solved"
+        for s in self.levels:
+            if SEVERITY[s] > SEVERITY[worst]:
+                worst = s
+        return worst
+
+
+class ModeController(Protocol):
+    """A controller mode: made once per stack and robot, called once a cycle."""
+
+    mode: str
+    solver: str
+
+    def solve(self, state: CycleState) -> Solution:
+        """The command of this cycle; never raises on numerical trouble (non-finite numbers,
+        a solver that fails), only on programming errors in tasks or constraints."""
+        ...

@@ -1,0 +1,276 @@
+"""What one control cycle knows, and the kinematic queries it answers on demand.
+
+A :class:`CycleState` belongs to one :class:`~taskqp.controller.Controller`. At the start of each
+cycle the controller gives it the measured joint state, the time and the target; everything
+else (forward kinematics, point and frame Jacobians, the link x obstacle pairs, the end
+effector's pseudo-distance) is computed the first time a task or constraint asks for it and
+cached until the next cycle, so a stack pays only for what it uses and a new task needs no edit
+here. Tasks and constraints only read it: the arrays it hands out are read-only, and a quantity
+several of them share (the repulsive adjustment) is computed once by its owner through
+:meth:`CycleState.memo` and handed to whoever asks.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable, TypeVar
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from .geometry import PairField, PairState
+from .kernels import kernel
+from .robot import RobotModel
+from .world import World
+
+T = TypeVar("T")
+_MISSING = object()
+
+
+def _frozen(a: NDArray[Any]) -> NDArray[Any]:
+    a.flags.writeable = False
+    return a
+
+
+class CycleState:
+    """The state of one cycle: inputs set by the controller, queries answered on demand.
+
+    Inputs (read-only properties):
+        robot, world, dt [s]; q (nq,) [rad] measured; t [s]; x_d (3,) [m], xd_dot (3,) [m/s]
+        the end-effector target; qdot_measured (nv,) [rad/s] or None; qdot_prev (nv,)
+        [rad/s] the controller's previous command; q_start (nq,) the first configuration
+        since the controller was made or reset.
+
+    Queries (computed when first read in a cycle, then cached):
+        x_ee (3,), J_ee (3, nv): end-effector position [m] and Jacobian;
+        a, b (L, 3), J_a, J_b (L, 3, nv): capsule endpoints and their Jacobians;
+        pairs: :class:`~taskqp.geometry.PairState` of every link x obstacle pair;
+        :meth:`closest_pair`, :meth:`ee_pseudo_distance`, :meth:`frame_placement`,
+        :meth:`frame_jacobian`, :meth:`memo`.
+    """
+
+    def __init__(self, robot: RobotModel, world: World, dt: float) -> None:
+        self.robot = robot
+        self.world = world
+        self.dt = float(dt)
+        self.field = PairField(world, robot.radii)
+        L = len(robot.capsules)
+        self.n_links = L
+        joints = [c.joint for c in robot.capsules] * 2 + [robot.ee_joint]
+        local = [c.a for c in robot.capsules] + [c.b for c in robot.capsules] + [robot.ee_local]
+        self._ujoints = sorted(set(joints))
+        self._pj = np.array([self._ujoints.index(j) for j in joints])
+        self._local = np.array(local, dtype=float)  # (P, 3) in the joint frames
+        self._moves = np.ascontiguousarray(robot.support[joints], dtype=np.bool_)  # (P, nv)
+        self._world_M = pin.SE3.Identity().homogeneous  # joint 0 (the universe)
+        self._M = np.empty((len(self._ujoints), 4, 4))
+        self._q = np.zeros(robot.nq)
+        self._q_start = np.zeros(robot.nq)
+        self._prev = np.zeros(robot.nv)
+        self._qd: NDArray[np.float64] | None = None
+        self._t = 0.0
+        self._x_d = np.zeros(3)
+        self._xd_dot = np.zeros(3)
+        self._kin = False
+        self._pairs: PairState | None = None
+        self._ee_pd: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+        self._frames: dict[tuple[int, int], Any] = {}
+        self._memo: dict[int, Any] = {}
+
+    # -- the controller's side --------------------------------------------------------------
+    def begin(
+        self,
+        q: NDArray[np.float64],
+        t: float,
+        qdot_prev: NDArray[np.float64],
+        q_start: NDArray[np.float64],
+        qdot_measured: NDArray[np.float64] | None = None,
+    ) -> None:
+        """Start a cycle (called by the controller, never by a task): every cached query is
+        dropped. The arrays are the controller's own; the state hands them out read-only."""
+        self._q, self._t, self._prev, self._q_start = q, float(t), qdot_prev, q_start
+        self._qd = qdot_measured
+        self._kin = False
+        self._pairs = None
+        self._ee_pd = None
+        if self._frames:
+            self._frames.clear()
+        if self._memo:
+            self._memo.clear()
+
+    def set_target(self, x_d: NDArray[np.float64], xd_dot: NDArray[np.float64]) -> None:
+        """The end-effector target of this cycle (called by the controller)."""
+        self._x_d, self._xd_dot = x_d, xd_dot
+
+    # -- inputs ------------------------------------------------------------------------------
+    @property
+    def q(self) -> NDArray[np.float64]:
+        return self._q
+
+    @property
+    def t(self) -> float:
+        return self._t
+
+    @property
+    def qdot_prev(self) -> NDArray[np.float64]:
+        return self._prev
+
+    @property
+    def qdot_measured(self) -> NDArray[np.float64] | None:
+        return self._qd
+
+    @property
+    def qdot(self) -> NDArray[np.float64]:
+        """The measured joint velocity when the loop gave one, else the previous command."""
+        return self._prev if self._qd is None else self._qd
+
+    @property
+    def q_start(self) -> NDArray[np.float64]:
+        return self._q_start
+
+    @property
+    def x_d(self) -> NDArray[np.float64]:
+        return self._x_d
+
+    @property
+    def xd_dot(self) -> NDArray[np.float64]:
+        return self._xd_dot
+
+    @property
+    def n_obstacles(self) -> int:
+        return len(self.world)
+
+    # -- kinematics ---------------------------------------------------------------------------
+    def _kinematics(self) -> None:
+        robot, data = self.robot, self.robot.data
+        pin.computeJointJacobians(robot.model, data, self._q)  # FK + world Jacobian, once
+        oMi, M = data.oMi, self._M
+        for i, j in enumerate(self._ujoints):
+            M[i] = oMi[j].homogeneous if j else self._world_M
+        pts, Jp = _points_and_jacobians(M, self._pj, self._local, data.J, self._moves)
+        _frozen(pts), _frozen(Jp)
+        L = self.n_links
+        self._a, self._b, self._x_ee = pts[:L], pts[L : 2 * L], pts[2 * L]
+        self._J_a, self._J_b, self._J_ee = Jp[:L], Jp[L : 2 * L], Jp[2 * L]
+        self._kin = True
+
+    @property
+    def x_ee(self) -> NDArray[np.float64]:
+        if not self._kin:
+            self._kinematics()
+        return self._x_ee
+
+    @property
+    def J_ee(self) -> NDArray[np.float64]:
+        if not self._kin:
+            self._kinematics()
+        return self._J_ee
+
+    @property
+    def a(self) -> NDArray[np.float64]:
+        if not self._kin:
+            self._kinematics()
+        return self._a
+
+    @property
+    def b(self) -> NDArray[np.float64]:
+        if not self._kin:
+            self._kinematics()
+        return self._b
+
+    @property
+    def J_a(self) -> NDArray[np.float64]:
+        if not self._kin:
+            self._kinematics()
+        return self._J_a
+
+    @property
+    def J_b(self) -> NDArray[np.float64]:
+        if not self._kin:
+            self._kinematics()
+        return self._J_b
+
+    def frame_placement(self, name: str) -> pin.SE3:
+        """World placement of the model frame ``name`` (a copy)."""
+        fid = self.robot.frame_id(name)
+        if not self._kin:
+            self._kinematics()
+        data = self.robot.data
+        return data.oMi[self.robot.model.frames[fid].parentJoint] * \
+            self.robot.model.frames[fid].placement
+
+    def frame_jacobian(self, name: str, world_aligned: bool = True) -> NDArray[np.float64]:
+        """(6, nv) Jacobian of frame ``name``, linear rows first: in the world-aligned frame at
+        the frame's origin (default), or in the frame itself. Cached for the cycle."""
+        fid = self.robot.frame_id(name)
+        key = (fid, int(world_aligned))
+        J = self._frames.get(key)
+        if J is None:
+            if not self._kin:
+                self._kinematics()
+            rf = pin.LOCAL_WORLD_ALIGNED if world_aligned else pin.LOCAL
+            J = self._frames[key] = _frozen(pin.getFrameJacobian(
+                self.robot.model, self.robot.data, fid, rf))
+        return J  # type: ignore[no-any-return]
+
+    # -- distances ----------------------------------------------------------------------------
+    @property
+    def pairs(self) -> PairState:
+        """Every link x obstacle pair: S, lambda*, closest point, grad S (eqs. 4-9)."""
+        if self._pairs is None:
+            p = self.field.evaluate(self.a, self.b)
+            _frozen(p.S), _frozen(p.lam), _frozen(p.point), _frozen(p.grad)
+            self._pairs = p
+        return self._pairs
+
+    def closest_pair(self) -> tuple[int, int, float]:
+        """(link, obstacle, S) of the pair with the smallest pseudo-distance (eq. 9)."""
+        if self.n_obstacles == 0:
+            return -1, -1, np.inf
+        S = self.pairs.S
+        flat = int(np.argmin(S))
+        li, oi = divmod(flat, self.n_obstacles)
+        return li, oi, float(S[li, oi])
+
+    def ee_pseudo_distance(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """S (O,) and dS/dx (O, 3) at the end effector, inflated by the last link's radius."""
+        if self._ee_pd is None:
+            S, g = self.field.at_points(self.x_ee[None], self.n_links - 1)
+            self._ee_pd = (_frozen(S[0]), _frozen(g[0]))
+        return self._ee_pd
+
+    # -- shared terms -------------------------------------------------------------------------
+    def memo(self, owner: object, compute: Callable[[CycleState], T]) -> T:
+        """``compute(self)`` the first time ``owner`` asks in this cycle, the same value after:
+        how a quantity that several tasks use is computed once, by one owner."""
+        key = id(owner)
+        v = self._memo.get(key, _MISSING)
+        if v is _MISSING:
+            v = self._memo[key] = compute(self)
+        return v  # type: ignore[no-any-return]
+
+    def memoized(self, owner: object) -> Any:
+        """What ``owner`` computed through :meth:`memo` this cycle, or None."""
+        return self._memo.get(id(owner))
+
+
+@kernel
+def _points_and_jacobians(M, pj, local, J6, moves):  # type: ignore[no-untyped-def]
+    """World positions (P, 3) of the points ``local`` (P, 3) fixed in joint frames M[pj]
+    (4 x 4 placements), and their Jacobians (P, 3, nv) from the world Jacobian J6 (6, nv):
+    v_p = v_O + w x p for every joint column that moves the point (``moves`` (P, nv))."""
+    P, nv = local.shape[0], J6.shape[1]
+    pts = np.empty((P, 3))
+    Jp = np.zeros((P, 3, nv))
+    for p in range(P):
+        T = M[pj[p]]
+        for i in range(3):
+            pts[p, i] = T[i, 0] * local[p, 0] + T[i, 1] * local[p, 1] + T[i, 2] * local[p, 2] \
+                + T[i, 3]
+        x, y, z = pts[p, 0], pts[p, 1], pts[p, 2]
+        for n in range(nv):
+            if moves[p, n]:
+                Jp[p, 0, n] = J6[0, n] + J6[4, n] * z - J6[5, n] * y
+                Jp[p, 1, n] = J6[1, n] + J6[5, n] * x - J6[3, n] * z
+                Jp[p, 2, n] = J6[2, n] + J6[3, n] * y - J6[4, n] * x
+    return pts, Jp
