@@ -103,7 +103,7 @@ def case_floor(sc: taskqp.Scenario, reps: int) -> dict:
         H, g, Cp, up, lbk, ubk = padded[0]
         qp.init(H=H, g=g, A=None, b=None, C=Cp, l=lo, u=up, l_box=lbk, u_box=ubk)
         t = np.zeros(len(padded))
-        for k, ((q, _), (H, g, Cp, up, lbk, ubk)) in enumerate(zip(b.states, padded)):
+        for k, ((q, _), (H, g, Cp, up, lbk, ubk)) in enumerate(zip(b.states, padded, strict=False)):
             t0 = clock()
             kinematics(q)
             qp.update(H=H, g=g, C=Cp, l=lo, u=up, l_box=lbk, u_box=ubk)
@@ -111,7 +111,7 @@ def case_floor(sc: taskqp.Scenario, reps: int) -> dict:
             t[k] = clock() - t0
         prox_t.append(t)
         t = np.zeros(len(padded))
-        for k, ((q, _), (H, g, Cp, up, lbk, ubk)) in enumerate(zip(b.states, padded)):
+        for k, ((q, _), (H, g, Cp, up, lbk, ubk)) in enumerate(zip(b.states, padded, strict=False)):
             t0 = clock()
             kinematics(q)
             daqp.solve(H, g, Cp, np.concatenate([ubk, up]), np.concatenate([lbk, lo]), sense)
@@ -180,7 +180,8 @@ def case_solvers(sc: taskqp.Scenario, reps: int) -> dict:
     solver: level 1 (warm-started proxsuite, persistent per row count, vs DAQP) and the lower
     levels that needed a solver (cold proxsuite vs DAQP). Time per solve, and how the two
     answers compare: objective difference (DAQP - proxsuite) and worst constraint violation."""
-    from taskqp.controllers import backends, qp as qp_module
+    from taskqp.controllers import backends
+    from taskqp.controllers import qp as qp_module
 
     level1: list[tuple] = []
     lower: list[tuple] = []
@@ -231,18 +232,21 @@ def case_solvers(sc: taskqp.Scenario, reps: int) -> dict:
         if not problems:
             out[name] = {"problems": 0}
             continue
-        df = [f(xd, H, g) - f(xp, H, g) for (xp, xd), (H, g, *_) in zip(xs, problems)]
+        df = [f(xd, H, g) - f(xp, H, g) for (xp, xd), (H, g, *_) in zip(xs, problems, strict=False)]
         out[name] = {
             "problems": len(problems),
             "proxsuite_us": stats_us(np.array(t_prox)), "daqp_us": stats_us(np.array(t_daqp)),
             "objective_daqp_minus_proxsuite": {"min": float(min(df)), "max": float(max(df))},
             "daqp_better_by_more_than_1e-9": int(sum(d < -1e-9 for d in df)),
             "proxsuite_better_by_more_than_1e-9": int(sum(d > 1e-9 for d in df)),
-            "max_violation_proxsuite": max(viol(xp, *pr[2:]) for (xp, _), pr in zip(xs, problems)),
-            "max_violation_daqp": max(viol(xd, *pr[2:]) for (_, xd), pr in zip(xs, problems)),
+            "max_violation_proxsuite": max(viol(xp, *pr[2:])
+                                           for (xp, _), pr in zip(xs, problems, strict=True)),
+            "max_violation_daqp": max(viol(xd, *pr[2:])
+                                      for (_, xd), pr in zip(xs, problems, strict=True)),
         }
         log(f"  {name}: {len(problems)} problems, proxsuite "
-            f"{out[name]['proxsuite_us']['median']:.1f} us, DAQP {out[name]['daqp_us']['median']:.1f} us")
+            f"{out[name]['proxsuite_us']['median']:.1f} us, "
+            f"DAQP {out[name]['daqp_us']['median']:.1f} us")
     return out
 
 

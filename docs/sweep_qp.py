@@ -7,8 +7,12 @@ from __future__ import annotations
 
 import taskqp
 from taskqp import Stack
-from taskqp.constraints import (JointAccelerationLimits, JointPositionLimits,
-                                JointVelocityLimits, PseudoDistance)
+from taskqp.constraints import (
+    JointAccelerationLimits,
+    JointPositionLimits,
+    JointVelocityLimits,
+    PseudoDistance,
+)
 from taskqp.tasks import AdaptiveGain, Damping, DynamicRepulsion, Posture, Tracking
 
 BASE = dict(k=400.0, k0=50.0, scale=0.05, damping=1e-3, posture="initial", posture_gain=1.0,
@@ -60,7 +64,8 @@ def main() -> None:
         print(f"{name:<32} {1e3 * te['max']:6.1f}mm {1e3 * te['rms']:4.1f}mm "
               f"{1e3 * te['max_before_activation']:9.2f}mm {1e3 * te['final']:5.2f}mm "
               f"{min(S):6.2f} {S[1]:9.2f} {m['max_joint_acceleration']:8.0f} "
-              f"{m['joint_limits']['max_velocity_ratio']:7.2f} {m['infeasible_cycles']:4d}/{m['degraded_cycles']:<3d}"
+              f"{m['joint_limits']['max_velocity_ratio']:7.2f} "
+              f"{m['infeasible_cycles']:4d}/{m['degraded_cycles']:<3d}"
               + ("  COLLIDES" if m["collided"] else ""), flush=True)
 
 

@@ -19,7 +19,8 @@ def _result(sc, qs, dt):
         t=np.arange(T + 1) * dt, q=qs, qdot=np.diff(qs, axis=0) / dt,
         x_ee=np.array([sc.robot.ee_position(q) for q in qs]), x_d=np.zeros((T + 1, 3)),
         S_min=np.full((T + 1, len(sc.obstacles)), 10.0), repulsion=np.zeros((T, 3)),
-        cycle_time=np.full(T, 1e-5), solve_time=np.full(T, 5e-6), ok=np.ones(T, bool), degraded=np.zeros(T, bool))
+        cycle_time=np.full(T, 1e-5), solve_time=np.full(T, 5e-6), ok=np.ones(T, bool),
+        degraded=np.zeros(T, bool))
 
 
 def test_collision_between_two_samples_is_found(paper):

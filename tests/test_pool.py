@@ -6,8 +6,8 @@ import os
 
 import pytest
 
-from taskqp.errors import ConfigError
 from taskqp.app.pool import run_all
+from taskqp.errors import ConfigError
 
 
 def square_and_pid(x: int) -> tuple[int, int]:

@@ -17,7 +17,7 @@ ALPHA = [-np.pi / 2, np.pi / 2, -np.pi / 2, np.pi / 2, -np.pi / 2, np.pi / 2, 0.
 def dh_flange(q):
     """Standard DH product, a_i = 0, written from the table in NOTES.md."""
     T = np.eye(4)
-    for th, d, al in zip(q, D, ALPHA):
+    for th, d, al in zip(q, D, ALPHA, strict=False):
         c, s, ca, sa = np.cos(th), np.sin(th), np.cos(al), np.sin(al)
         T = T @ np.array([[c, -s * ca, s * sa, 0], [s, c * ca, -c * sa, 0], [0, sa, ca, d],
                           [0, 0, 0, 1]])

@@ -24,12 +24,19 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
 from numpy.typing import ArrayLike
 
 from . import constraints, tasks
 from .controller import Controller, StepResult
-from .errors import (ConfigError, FrameNotFound, OutputError, RobotNotFound, SolverNotFound,
-                     TaskqpError)
+from .errors import (
+    ConfigError,
+    FrameNotFound,
+    OutputError,
+    RobotNotFound,
+    SolverNotFound,
+    TaskqpError,
+)
 from .geometry import Hyperquadric
 from .guard import OutputGuard
 from .reference import Circle
@@ -53,7 +60,8 @@ def Sphere(name: str, center: ArrayLike, radius: float) -> Hyperquadric:  # noqa
 def Ellipsoid(name: str, center: ArrayLike, semi_axes: ArrayLike,  # noqa: N802
               **kw: Any) -> Hyperquadric:
     """An ellipsoidal obstacle (eq. 1 with m = n = p = 1)."""
-    return Hyperquadric(name, center, semi_axes, **kw)
+    return Hyperquadric(name, np.asarray(center, dtype=float), np.asarray(semi_axes, dtype=float),
+                        **kw)
 
 
 #: names of the app, imported on first use (PEP 562) so that the core stays free of it

@@ -32,7 +32,7 @@ def matrix(owner: object, what: str, A: Any, cols: int) -> NDArray[np.float64]:
         if A.ndim != 2 or A.shape[1] != cols:
             raise OutputError(type(owner).__name__, what, f"shape {A.shape}",
                               f"shape (k, {cols})")
-    return A  # type: ignore[no-any-return]
+    return A
 
 
 def vector(owner: object, what: str, b: Any, k: int) -> NDArray[np.float64]:
@@ -45,4 +45,4 @@ def vector(owner: object, what: str, b: Any, k: int) -> NDArray[np.float64]:
                               f"an array of shape ({k},)") from None
         if b.shape != (k,):
             raise OutputError(type(owner).__name__, what, f"shape {b.shape}", f"shape ({k},)")
-    return b  # type: ignore[no-any-return]
+    return b

@@ -16,8 +16,9 @@ acceleration limits and the guard) and the configuration it started from.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Callable, Union
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -34,10 +35,10 @@ if TYPE_CHECKING:
 
 #: a target: a position (3,) [m] (held still), a pair (position (3,), velocity (3,) [m/s]),
 #: or a reference callable t -> (position, velocity) such as :class:`taskqp.Circle`
-Target = Union[ArrayLike, tuple[ArrayLike, ArrayLike], Callable[[float], Any], None]
+Target = ArrayLike | tuple[ArrayLike, ArrayLike] | Callable[[float], Any] | None
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class StepResult:
     """Everything one cycle produced.
 
@@ -122,12 +123,14 @@ class Controller:
         """(x_d (3,), xd_dot (3,)) of this cycle: new arrays, the result keeps them."""
         if target is None:  # hold the end effector where it is
             return self.state.x_ee.copy(), np.zeros(3)
-        if callable(target):
-            target = target(t)
-        if isinstance(target, tuple) and len(target) == 2:
-            p, v = target
+        value = target(t) if callable(target) else target
+        if isinstance(value, tuple) and len(value) == 2:
+            p, v = value
+            if (type(p) is np.ndarray and type(v) is np.ndarray and p.shape == v.shape == (3,)
+                    and p.dtype == v.dtype == np.float64):
+                return p, v  # a reference's own new arrays (taskqp.Circle): no copy
         else:
-            p, v = target, 0.0
+            p, v = value, 0.0
         try:
             x_d, xd_dot = np.empty(3), np.empty(3)
             x_d[:] = p

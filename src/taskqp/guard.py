@@ -82,7 +82,8 @@ class OutputGuard:
                 q_hi, q_lo, v, a, has_a, dt, lo, hi)
         return lo, hi
 
-    def apply(self, state: CycleState, qdot: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
+    def apply(self, state: CycleState, qdot: NDArray[np.float64]
+              ) -> tuple[NDArray[np.float64], float]:
         """(the guarded command (nv,) [rad/s], the size of the correction [rad/s])."""
         q_hi, q_lo, v, a, has_a, dt = self._constants(state)
         out = np.empty(len(v))
@@ -92,32 +93,32 @@ class OutputGuard:
 
 
 @kernel
-def _bounds(q, prev, q_hi, q_lo, v, a, has_a, dt, lo, hi):  # type: ignore[no-untyped-def]
+def _bounds(q, prev, q_hi, q_lo, v, a, has_a, dt, lo, hi):
     """The admissible box [lo, hi] (nv,) of this cycle, written in place."""
     for j in range(q.shape[0]):
         up = max(q_hi[j] - q[j], 0.0)  # room to each limit [rad]; 0 at or beyond it
         down = max(q[j] - q_lo[j], 0.0)
         # inside after one step; a joint already beyond a limit may stay, not go farther
-        h = min(v[j], up / dt)
-        l = max(-v[j], -down / dt)
+        high = min(v[j], up / dt)
+        low = max(-v[j], -down / dt)
         if has_a:
             adt = a[j] * dt
             # fastest speed from which a_max still stops the joint at the limit, one step late
-            h = min(h, math.sqrt(adt * adt + 2.0 * a[j] * up) - adt)
-            l = max(l, adt - math.sqrt(adt * adt + 2.0 * a[j] * down))
+            high = min(high, math.sqrt(adt * adt + 2.0 * a[j] * up) - adt)
+            low = max(low, adt - math.sqrt(adt * adt + 2.0 * a[j] * down))
             # intersect with the acceleration box; where they miss, the nearest safe point
             alo, ahi = prev[j] - adt, prev[j] + adt
-            l2, h2 = max(l, alo), min(h, ahi)
+            l2, h2 = max(low, alo), min(high, ahi)
             if l2 > h2:
-                near = l if ahi < l else h
-                l2 = h2 = min(max(near, l), h)
-            l, h = l2, h2
-        lo[j] = l
-        hi[j] = max(l, h)
+                near = low if ahi < low else high
+                l2 = h2 = min(max(near, low), high)
+            low, high = l2, h2
+        lo[j] = low
+        hi[j] = max(low, high)
 
 
 @kernel
-def _apply(q, prev, qdot, q_hi, q_lo, v, a, has_a, dt, out):  # type: ignore[no-untyped-def]
+def _apply(q, prev, qdot, q_hi, q_lo, v, a, has_a, dt, out):
     """Clip qdot into the box (NaN and inf to the admissible value nearest zero) into out;
     returns the size of the correction (inf for a non-finite command)."""
     lo = np.empty(q.shape[0])

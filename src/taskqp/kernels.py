@@ -16,7 +16,8 @@ built at set-up): what user code returns is checked and converted at the boundar
 
 from __future__ import annotations
 
-from typing import Any, Callable, TypeVar
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 from numba import njit
 
@@ -25,4 +26,5 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 def kernel(fn: F) -> F:
     """Compile ``fn`` with numba (nopython mode, cached on disk, GIL released)."""
-    return njit(cache=True, nogil=True)(fn)  # type: ignore[no-any-return]
+    # numba's Dispatcher stands in for the function; its stubs do not say so
+    return njit(cache=True, nogil=True)(fn)  # type: ignore[return-value]

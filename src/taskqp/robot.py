@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import dataclasses
 import importlib.metadata
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
 
 import coal
 import numpy as np
@@ -169,7 +169,8 @@ class RobotModel:
         r = np.broadcast_to(np.asarray(radius, float), (len(self.capsules),))
         if not np.all(np.isfinite(r)) or np.any(r <= 0):
             raise ConfigError("link_radius", radius, "positive radii in metres")
-        caps = [dataclasses.replace(c, radius=float(ri)) for c, ri in zip(self.capsules, r)]
+        caps = [dataclasses.replace(c, radius=float(ri))
+                for c, ri in zip(self.capsules, r, strict=True)]
         return RobotModel(self.name, self.model, caps, self.ee_frame, self.urdf_path)
 
     def ee_position(self, q: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, field
 import math
-from typing import Any, Iterator, Literal, Mapping
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from typing import Any, Literal
 
 from .constraints.base import Constraint
 from .controllers import ProjectionController, QPController, make_backend

@@ -12,7 +12,8 @@ several of them share (the repulsive adjustment) is computed once by its owner t
 
 from __future__ import annotations
 
-from typing import Any, Callable, TypeVar
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 import numpy as np
 import pinocchio as pin
@@ -211,7 +212,7 @@ class CycleState:
             rf = pin.LOCAL_WORLD_ALIGNED if world_aligned else pin.LOCAL
             J = self._frames[key] = _frozen(pin.getFrameJacobian(
                 self.robot.model, self.robot.data, fid, rf))
-        return J  # type: ignore[no-any-return]
+        return J
 
     # -- distances ----------------------------------------------------------------------------
     @property
@@ -247,7 +248,7 @@ class CycleState:
         v = self._memo.get(key, _MISSING)
         if v is _MISSING:
             v = self._memo[key] = compute(self)
-        return v  # type: ignore[no-any-return]
+        return v
 
     def memoized(self, owner: object) -> Any:
         """What ``owner`` computed through :meth:`memo` this cycle, or None."""
@@ -255,7 +256,7 @@ class CycleState:
 
 
 @kernel
-def _points_and_jacobians(M, pj, local, J6, moves):  # type: ignore[no-untyped-def]
+def _points_and_jacobians(M, pj, local, J6, moves):
     """World positions (P, 3) of the points ``local`` (P, 3) fixed in joint frames M[pj]
     (4 x 4 placements), and their Jacobians (P, 3, nv) from the world Jacobian J6 (6, nv):
     v_p = v_O + w x p for every joint column that moves the point (``moves`` (P, nv))."""

@@ -10,7 +10,7 @@ axes, exponents, inflation) are fixed for the world's life; the pose of each
 from __future__ import annotations
 
 import dataclasses
-from typing import Iterator, Sequence
+from collections.abc import Iterator, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -62,12 +62,12 @@ class World:
         self.shapes: list[Hyperquadric] = obstacles
         self.names: tuple[str, ...] = tuple(names)
         self._index = {n: i for i, n in enumerate(names)}
-        O = len(obstacles)
-        self.center = np.zeros((O, 3))
-        self.rotation = np.tile(np.eye(3), (O, 1, 1))
-        self.aligned = np.ones(O, dtype=np.bool_)
-        self.linear = np.zeros((O, 3))
-        self.angular = np.zeros((O, 3))
+        n_obs = len(obstacles)
+        self.center = np.zeros((n_obs, 3))
+        self.rotation = np.tile(np.eye(3), (n_obs, 1, 1))
+        self.aligned = np.ones(n_obs, dtype=np.bool_)
+        self.linear = np.zeros((n_obs, 3))
+        self.angular = np.zeros((n_obs, 3))
         self.version = 0
         for i, o in enumerate(obstacles):
             self._write(i, o.center, o.rotation)

@@ -2,8 +2,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from taskqp.constraints import (JointAccelerationLimits, JointPositionLimits,
-                                JointVelocityLimits, PseudoDistance)
+from taskqp.constraints import (
+    JointAccelerationLimits,
+    JointPositionLimits,
+    JointVelocityLimits,
+    PseudoDistance,
+)
 from taskqp.constraints.base import Barrier
 
 from ..conftest import state_at

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from taskqp import load_stack
-from taskqp.tasks import ConstantGain, LinkAvoidance, Tracking
 from taskqp.controllers import ProjectionController
+from taskqp.tasks import ConstantGain, LinkAvoidance, Tracking
 
 from ..conftest import state_at, well_conditioned_states
 

@@ -7,9 +7,8 @@ import pytest
 
 from taskqp.constraints import JointVelocityLimits, PseudoDistance
 from taskqp.controllers import ProjectionController, QPController, make_backend
-from taskqp.tasks import ConstantGain, Damping, LinkAvoidance, Posture, Tracking
-
 from taskqp.controllers.backends import SolverFailure
+from taskqp.tasks import ConstantGain, Damping, LinkAvoidance, Posture, Tracking
 
 from ..conftest import state_at, well_conditioned_states
 

@@ -23,7 +23,7 @@ def test_a_scene_is_a_pure_function_of_its_spec():
     (a, da), (b, db) = make_scene(spec), make_scene(spec)
     np.testing.assert_array_equal(a.q0, b.q0)
     assert da == db and [o.name for o in a.obstacles] == [o.name for o in b.obstacles]
-    for oa, ob in zip(a.obstacles, b.obstacles):
+    for oa, ob in zip(a.obstacles, b.obstacles, strict=False):
         np.testing.assert_array_equal(oa.center, ob.center)
     other, _ = make_scene(SceneSpec(3, 6, "iiwa14"))
     assert not np.array_equal(a.q0, other.q0)
@@ -71,7 +71,8 @@ def test_ci_sweep_writes_one_table_and_accounts_for_every_scene(ci_sweep):
     assert total["infeasible_cycles"] == sum(x.get("infeasible_cycles", 0) for x in rows)
     assert {x["robot"] for x in rows} == {"iiwa14", "panda"}
     assert total["run"] >= 0.8 * CI_SCENES  # the generator rarely draws an invalid scene
-    assert "| all | all |" in (out / "sweep.md").read_text() and "scenes: 100%" in r.stderr and "50/50" in r.stderr
+    assert "| all | all |" in (out / "sweep.md").read_text()
+    assert "scenes: 100%" in r.stderr and "50/50" in r.stderr
 
 
 def test_default_qp_never_collides_exceeds_a_limit_or_crashes(ci_sweep):

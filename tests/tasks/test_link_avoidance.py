@@ -10,7 +10,7 @@ def test_tanh_profile_eq23_coherent():
     assert np.isclose(task.speed(0.0), 0.2)
     assert task.speed(3.0) == 0.0 and task.speed(5.0) == 0.0
     s = [task.speed(x) for x in np.linspace(0, 3, 50)]
-    assert all(a >= b for a, b in zip(s, s[1:]))
+    assert all(a >= b for a, b in zip(s, s[1:], strict=False))
 
 
 def test_printed_profile_is_literal():

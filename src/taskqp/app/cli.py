@@ -11,11 +11,13 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import math
 import os
 import signal
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from ..errors import ConfigError, TaskqpError
 from .files import write_json
@@ -24,7 +26,7 @@ DEFAULT_SCENARIO = "paper_iiwa14"
 DEFAULT_TASKS = "qp"
 
 
-def _positive(name: str):  # type: ignore[no-untyped-def]
+def _positive(name: str):
     def parse(text: str) -> float:
         try:
             v = float(text)
@@ -113,7 +115,8 @@ def summary(m: dict[str, Any]) -> str:
     lines = [
         f"{m['scenario']} / {m['stack']}  (mode {m['mode']}, solver {m['solver']}, "
         f"dt {m['dt'] * 1e3:g} ms, {m['steps']} steps)",
-        f"  tracking error   max {_mm(te['max'])}   rms {_mm(te['rms'])}   final {_mm(te['final'])}",
+        f"  tracking error   max {_mm(te['max'])}   rms {_mm(te['rms'])}   "
+        f"final {_mm(te['final'])}",
         "                   before the first activation"
         + (f" (t = {act:.3f} s)" if act is not None else " (never)")
         + f": max {_mm(te['max_before_activation'])}",
@@ -192,7 +195,7 @@ class _StopFlag:
         self.signum, self.name = signum, signal.Signals(signum).name
 
     @contextlib.contextmanager
-    def installed(self):  # type: ignore[no-untyped-def]
+    def installed(self):
         old = {s: signal.signal(s, self._handle) for s in (signal.SIGINT, signal.SIGTERM)}
         try:
             yield self
@@ -231,14 +234,15 @@ def cmd_compare(args: argparse.Namespace) -> int:
             f"{1e3 * m['tracking_error']['rms']:.1f} mm",
             f"{1e3 * m['tracking_error']['final']:.2f} mm",
             f"{min((o['min_pseudo_distance'] for o in m['obstacles']), default=float('nan')):.2f}",
-            f"{1e3 * min((o['min_clearance'] for o in m['obstacles']), default=float('nan')):.1f} mm",
+            f"{1e3 * min((o['min_clearance'] for o in m['obstacles']), default=math.nan):.1f} mm",
             ", ".join(hit) or "none",
             f"{m['joint_limits']['max_position_excess']:.3f} rad",
             f"{m['joint_limits']['max_velocity_ratio']:.2f}",
             f"{m['cycle_time_us']['median']:.0f}",
         ))
     widths = [max(len(row[i]) for row in table) for i in range(len(table[0]))]
-    text = "\n".join("  ".join(c.ljust(w) for c, w in zip(row, widths)) for row in table)
+    text = "\n".join("  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True))
+                     for row in table)
     print(text)
     write_json(out / "compare.json", [r.metrics for r in results])
     print(f"wrote {fig} and {out / 'compare.json'}")
@@ -260,8 +264,8 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from .config import resolve
     from ..robot import load_robot
+    from .config import resolve
     from .sweep import specs, sweep
     from .sweep.scenes import SceneSpec
 
@@ -301,11 +305,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
-def _one_scene(spec, out: Path) -> int:  # type: ignore[no-untyped-def]
+def _one_scene(spec, out: Path) -> int:
     """``--scene K``: the scene of a sweep alone, with metrics.json and a recording."""
     from .config import load_stack
-    from .simulate import simulate
     from .recording import record
+    from .simulate import simulate
     from .sweep.scenes import InvalidScene, make_scene
 
     try:
@@ -313,7 +317,8 @@ def _one_scene(spec, out: Path) -> int:  # type: ignore[no-untyped-def]
     except InvalidScene as exc:
         raise ConfigError(f"scene {spec.index}", spec.robot, f"a valid scene ({exc})") from None
     st = load_stack(spec.tasks, sc, solver=spec.solver)
-    print(f"taskqp: scene {spec.index} ({spec.robot}): {', '.join(drawn['obstacles'])}",
+    names = [str(n) for n in drawn["obstacles"]]
+    print(f"taskqp: scene {spec.index} ({spec.robot}): {', '.join(names)}",
           file=sys.stderr)
     res = simulate(sc, st, progress=sys.stderr.isatty())
     out.mkdir(parents=True, exist_ok=True)

@@ -16,15 +16,15 @@ from types import ModuleType
 from typing import Any
 
 from ..errors import ConfigError, TaskqpError
-from .scenario import Scenario
 from ..stack import Stack
+from .scenario import Scenario
 
 _PKG = Path(__file__).resolve().parent.parent  # the taskqp package
 
 
 def _search_dirs(kind: str) -> list[Path]:
     dirs = [Path.cwd() / kind, _PKG.parent.parent / kind, _PKG / "_configs" / kind]
-    out = []
+    out: list[Path] = []
     for d in dirs:
         if d.is_dir() and d.resolve() not in [o.resolve() for o in out]:
             out.append(d)

@@ -65,7 +65,7 @@ def intervals(t: NDArray[np.float64], bad: NDArray[np.bool_]) -> list[list[float
         return out
     edges = np.diff(np.concatenate([[0], bad.astype(np.int8), [0]]))
     starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
-    return [[float(t[i]), float(t[j])] for i, j in zip(starts, stops)]
+    return [[float(t[i]), float(t[j])] for i, j in zip(starts, stops, strict=False)]
 
 
 def compute_metrics(res: Result, resolution: float = RESOLUTION) -> dict[str, Any]:

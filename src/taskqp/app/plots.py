@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import matplotlib
 
@@ -23,8 +23,9 @@ def compare_figure(results: Sequence[Result], path: str | Path) -> Path:
     ax_p.plot(ref[:, 0], ref[:, 1], "k--", lw=1, label="desired")
     r_link = float(sc.robot.radii[-1])
     for o in sc.obstacles:
-        ax_p.add_patch(plt.Circle(o.center[:2], float(o.semi_axes[0]), color="tab:red", alpha=0.5))
-        ax_p.add_patch(plt.Circle(o.center[:2], float(o.inflated_axes(r_link)[0]),
+        xy = (float(o.center[0]), float(o.center[1]))
+        ax_p.add_patch(plt.Circle(xy, float(o.semi_axes[0]), color="tab:red", alpha=0.5))
+        ax_p.add_patch(plt.Circle(xy, float(o.inflated_axes(r_link)[0]),
                                   color="tab:red", fill=False, ls=":"))
         ax_p.annotate(o.name, o.center[:2], fontsize=8, ha="center", va="center")
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]

@@ -116,9 +116,9 @@ class Recorder:
         print(f"taskqp: warning: live viewer unavailable ({first}); the file is still written",
               file=sys.stderr)
 
-    def _send_static(self, sc, names: list[str]) -> None:  # type: ignore[no-untyped-def]
+    def _send_static(self, sc, names: list[str]) -> None:
         ts = np.linspace(0.0, sc.duration, 400)
-        items: list[tuple[str, object]] = []
+        items: list[tuple[str, rr.AsComponents]] = []
         if sc.obstacles:
             items.append(("world/obstacles", rr.Ellipsoids3D(
                 centers=[o.center for o in sc.obstacles],
@@ -139,9 +139,9 @@ class Recorder:
         ]
         for rec in self._streams:
             for entity, archetype in items:
-                rec.log(entity, archetype, static=True)  # type: ignore[arg-type]
+                rec.log(entity, archetype, static=True)
 
-    def _send(self, entity: str, indexes: list, columns) -> None:  # type: ignore[no-untyped-def]
+    def _send(self, entity: str, indexes: list, columns) -> None:
         for rec in list(self._streams):
             try:
                 rr.send_columns(entity, indexes=indexes, columns=columns, recording=rec)

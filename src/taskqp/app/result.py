@@ -59,7 +59,7 @@ class Result:
     @property
     def error(self) -> NDArray[np.float64]:
         """(T + 1,) tracking error |x_d - x_ee| [m]."""
-        return np.linalg.norm(self.x_d - self.x_ee, axis=1)  # type: ignore[no-any-return]
+        return np.linalg.norm(self.x_d - self.x_ee, axis=1)
 
     def truncated(self, n: int) -> Result:
         """The first n cycles (n + 1 samples)."""

@@ -15,7 +15,6 @@ from ..reference import Reference
 from ..robot import RobotModel
 from ..world import World
 
-
 Q0_LIMIT_TOLERANCE = 1e-4  # [rad] the paper's q0 lies 4.9e-6 rad beyond joint 6's limit
 
 
@@ -36,8 +35,8 @@ class Scenario:
     name: str
     robot: RobotModel
     q0: NDArray[np.float64]
+    reference: Reference
     obstacles: list[Hyperquadric] = field(default_factory=list)
-    reference: Reference | None = None
     dt: float = 1e-3
     duration: float = 3.0
 

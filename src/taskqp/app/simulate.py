@@ -9,7 +9,7 @@ metrics are made from those arrays, in columns, after (or, for a live viewer, du
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
@@ -46,17 +46,17 @@ def simulate(
     robot = scenario.robot
     T, dt = scenario.steps, scenario.dt
     world = World(scenario.obstacles)
-    O = len(world)
+    n_obs = len(world)
     ctrl = Controller(stack, robot, world, dt)
     res = Result(
         scenario=scenario,
         stack=stack,
-        t=np.arange(T + 1) * dt,
+        t=np.arange(T + 1, dtype=np.float64) * dt,
         q=np.full((T + 1, robot.nq), np.nan),
         qdot=np.zeros((T, robot.nv)),
         x_ee=np.empty((T + 1, 3)),
         x_d=np.empty((T + 1, 3)),
-        S_min=np.empty((T + 1, O)),
+        S_min=np.empty((T + 1, n_obs)),
         repulsion=np.zeros((T, 3)),
         cycle_time=np.zeros(T),
         solve_time=np.zeros(T),
@@ -81,7 +81,7 @@ def simulate(
     last.begin(res.q[T], T * dt, res.qdot[T - 1] if T else np.zeros(robot.nv), res.q[0])
     x_d, _ = scenario.reference(T * dt)
     res.x_ee[T], res.x_d[T] = last.x_ee, x_d
-    res.S_min[T] = last.pairs.S.min(axis=0) if O else ()
+    res.S_min[T] = last.pairs.S.min(axis=0) if n_obs else ()
     if on_chunk is not None and res.sent < T:
         on_chunk(res, res.sent, T)
     bar.close(T)

@@ -1,9 +1,10 @@
 """Constraints of the QP mode (one module each)."""
 
-from .base import Constraint
+from .base import Barrier, Constraint
 from .joint_acceleration_limit import JointAccelerationLimits
 from .joint_position_limit import JointPositionLimits
 from .joint_velocity_limit import JointVelocityLimits
 from .pseudo_distance import PseudoDistance
 
-__all__ = ["Constraint", "JointAccelerationLimits", "JointPositionLimits", "JointVelocityLimits", "PseudoDistance"]
+__all__ = ["Barrier", "Constraint", "JointAccelerationLimits", "JointPositionLimits",
+           "JointVelocityLimits", "PseudoDistance"]

@@ -52,7 +52,7 @@ class JointAccelerationLimits(Constraint):
 
 
 @kernel
-def _acceleration_box(prev, a, dt, lb, ub):  # type: ignore[no-untyped-def]
+def _acceleration_box(prev, a, dt, lb, ub):
     """lb = max(lb, prev - a dt), ub = min(ub, prev + a dt), in place."""
     for j in range(prev.shape[0]):
         step = a[j] * dt

@@ -59,7 +59,7 @@ class JointPositionLimits(Barrier):
 
 
 @kernel
-def _position_box(q, q_lo, q_hi, margin, rate, lb, ub):  # type: ignore[no-untyped-def]
+def _position_box(q, q_lo, q_hi, margin, rate, lb, ub):
     """lb = max(lb, rate (q_lo + margin - q)), ub = min(ub, rate (q_hi - margin - q)), in
     place."""
     for j in range(q.shape[0]):

@@ -38,7 +38,7 @@ class JointVelocityLimits(Constraint):
 
 
 @kernel
-def _velocity_box(v_max, scale, lb, ub):  # type: ignore[no-untyped-def]
+def _velocity_box(v_max, scale, lb, ub):
     """lb = max(lb, -scale v_max), ub = min(ub, scale v_max), in place."""
     for j in range(lb.shape[0]):
         v = scale * v_max[j]

@@ -70,20 +70,20 @@ class PseudoDistance(Barrier):
         """The barrier rows of :meth:`compute_barrier` in one kernel (the hot path): the same
         -dh/dq q_dot <= rate h as the base's generic rows, at the base's rate."""
         pairs = state.pairs
-        return _rows(pairs.S, pairs.lam, pairs.grad, state.J_a, state.J_b,  # type: ignore[no-any-return]
+        return _rows(pairs.S, pairs.lam, pairs.grad, state.J_a, state.J_b,
                      float(self.activation), int(self.max_pairs), float(self.bound),
                      self.rate(state.dt))
 
 
 @kernel
-def _barriers(S, lam, grad, J_a, J_b, activation, max_pairs, bound):  # type: ignore[no-untyped-def]
+def _barriers(S, lam, grad, J_a, J_b, activation, max_pairs, bound):
     """h (k,) = S - bound and dh/dq (k, nv) of every pair with S < activation (the nearest
     max_pairs)."""
-    L, O = S.shape
+    L, n_obs = S.shape
     nv = J_a.shape[2]
-    cand = np.empty(L * O, dtype=np.int64)
+    cand = np.empty(L * n_obs, dtype=np.int64)
     k = 0
-    for i in range(L * O):
+    for i in range(L * n_obs):
         if S.flat[i] < activation:
             cand[k] = i
             k += 1
@@ -96,7 +96,7 @@ def _barriers(S, lam, grad, J_a, J_b, activation, max_pairs, bound):  # type: ig
     h = np.empty(k)
     m = 0
     for i in cand:
-        li, oi = i // O, i % O
+        li, oi = i // n_obs, i % n_obs
         t = lam[li, oi]
         norm2 = 0.0
         for n in range(nv):
@@ -115,7 +115,7 @@ def _barriers(S, lam, grad, J_a, J_b, activation, max_pairs, bound):  # type: ig
 
 
 @kernel
-def _rows(S, lam, grad, J_a, J_b, activation, max_pairs, bound, rate):  # type: ignore[no-untyped-def]
+def _rows(S, lam, grad, J_a, J_b, activation, max_pairs, bound, rate):
     """G = -dh/dq (k, nv), u = rate h (k,) of :func:`_barriers`."""
     h, J = _barriers(S, lam, grad, J_a, J_b, activation, max_pairs, bound)
     for m in range(h.shape[0]):

@@ -21,10 +21,10 @@ from __future__ import annotations
 
 import math
 import warnings
-from typing import Protocol
+from typing import Any, Protocol
 
-import numpy as np
 import daqp
+import numpy as np
 import proxsuite
 import qpsolvers
 from numpy.typing import NDArray
@@ -99,7 +99,7 @@ class ProxqpBackend:
         s.verbose = False
         return qp
 
-    def solve(self, H, g, A, b, C, u, lb, ub, warm=True):  # type: ignore[no-untyped-def]
+    def solve(self, H, g, A, b, C, u, lb, ub, warm=True):
         """``warm=False`` for problems whose variables mean something else from one call to
         the next (a lower level's null-space coordinates): a previous result would be a
         bad start, so those keep their own, cold-started solver objects."""
@@ -155,7 +155,7 @@ class DaqpBackend:
             out = self._fixed[key] = (sense, np.empty(m), np.full(m, -BIG))
         return out
 
-    def solve(self, H, g, A, b, C, u, lb, ub, warm=True):  # type: ignore[no-untyped-def]
+    def solve(self, H, g, A, b, C, u, lb, ub, warm=True):
         n, n_eq, n_in = H.shape[0], A.shape[0], C.shape[0]
         sense, bu, bl = self._arrays(n, n_eq, n_in)
         bu[:n], bl[:n] = ub, lb  # the box: DAQP's simple bounds
@@ -178,13 +178,13 @@ class QpsolversBackend:
         if name not in qpsolvers.available_solvers:
             raise SolverNotFound(name, sorted(qpsolvers.available_solvers))
         self.name = name
-        self._opts: dict[str, float] = {}
+        self._opts: dict[str, Any] = {}
         if name == "osqp":
             self._opts = {"eps_abs": eps_abs, "eps_rel": 0.0, "polishing": False, "verbose": False}
         elif name in ("proxqp",):
             self._opts = {"eps_abs": eps_abs, "eps_rel": 0.0}
 
-    def solve(self, H, g, A, b, C, u, lb, ub, warm=True):  # type: ignore[no-untyped-def]
+    def solve(self, H, g, A, b, C, u, lb, ub, warm=True):
         kw: dict = {}
         if A.shape[0]:
             kw.update(A=A, b=b)

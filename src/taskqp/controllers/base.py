@@ -53,6 +53,13 @@ class Solution:
         return worst
 
 
+def braked(n_levels: int) -> tuple[LevelStatus, ...]:
+    """The levels of a cycle whose first level could not be solved at all."""
+    out: list[LevelStatus] = ["braked"]
+    out += ["skipped"] * (n_levels - 1)
+    return tuple(out)
+
+
 class ModeController(Protocol):
     """A controller mode: made once per stack and robot, called once a cycle."""
 

@@ -13,14 +13,15 @@ q_dot = J^+ (xd_dot + K_e e) + (J0 N)^+ (x_c - J0 J^+ xd_dot).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Literal, Sequence
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..kernels import kernel
 from ..tasks.base import Task
-from .base import LevelStatus, Solution
+from .base import LevelStatus, Solution, braked
 from .stacking import Level, stack_level
 
 if TYPE_CHECKING:
@@ -73,7 +74,7 @@ class ProjectionController:
             first = False
             status.append("solved")
         if not math.isfinite(float(qdot @ qdot)):  # NaN or inf from a task: stand still
-            return Solution(np.zeros(nv), ("braked",) + ("skipped",) * (len(status) - 1))
+            return Solution(np.zeros(nv), braked(len(status)))
         if qdot is self._start[0]:  # no rows at all: stand still (a new array)
             return Solution(np.zeros(nv), tuple(status))
         return Solution(qdot, tuple(status))
@@ -81,7 +82,7 @@ class ProjectionController:
 
 @kernel
 def _project(A, b, b_ff, P, qdot, qdot_ff, damping, rcond, feedforward
-             ):  # type: ignore[no-untyped-def]
+             ):
     """One level of the recursion: (q_dot_k, q_dot_ff_k, P_k) from those of the level above.
     A (k, nv), b and b_ff (k,), P (nv, nv)."""
     AP = A @ P

@@ -21,7 +21,8 @@ changing what it preserves.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Sequence
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -31,7 +32,7 @@ from ..constraints.base import Constraint
 from ..kernels import kernel
 from ..tasks.base import Task
 from .backends import BIG, QPBackend, SolverFailure
-from .base import LevelStatus, Solution
+from .base import LevelStatus, Solution, braked
 from .stacking import Level, stack_level
 
 if TYPE_CHECKING:
@@ -91,6 +92,7 @@ class QPController:
         self._no_eq, self._no_b = np.zeros((0, nv)), np.zeros(0)
         nb = len(self._boxes)
         self._lbs, self._ubs = np.empty((nb, nv)), np.empty((nb, nv))  # one box per constraint
+        self._box_rows = [(c, self._lbs[i], self._ubs[i]) for i, c in enumerate(self._boxes)]
         self._row_end = np.zeros(len(self._rows), dtype=np.int64)
 
     def constraint_rows(
@@ -104,8 +106,8 @@ class QPController:
         lbs, ubs = self._lbs, self._ubs
         lbs.fill(-BIG)
         ubs.fill(BIG)
-        for i, c in enumerate(self._boxes):
-            c.box(state, lbs[i], ubs[i])
+        for c, lb_c, ub_c in self._box_rows:
+            c.box(state, lb_c, ub_c)
         # a joint beyond a limit: the box must stay non-empty (lb <= ub)
         lb, ub = _combine_boxes(lbs, ubs)
         Gs, hs = [], []
@@ -143,7 +145,7 @@ class QPController:
         if not _finite_rows(G, h, lb, ub):  # NaN or inf from a constraint: brake
             brake = np.clip(np.zeros(self._nv), lb, ub)
             return Solution(np.where(np.isfinite(brake), brake, 0.0),
-                            ("braked",) + ("skipped",) * (n_levels - 1))
+                            braked(n_levels))
         qdot = None
         upper: list[NDArray[np.float64]] = []
         status: list[LevelStatus] = []
@@ -186,7 +188,7 @@ class QPController:
         names = tuple(self._names[i] for i in np.flatnonzero(active)) if active.any() else ()
         return Solution(qdot, tuple(status), names)
 
-    def _solve_first(self, H, g, G, h, lb, ub):  # type: ignore[no-untyped-def]
+    def _solve_first(self, H, g, G, h, lb, ub):
         """Level 1: in closed form when it met every constraint last cycle and does again,
         else by the solver (warm-started)."""
         if self._free:
@@ -198,7 +200,7 @@ class QPController:
         self._free = ok and _inside(x, G, h, lb, ub, -self.relax)
         return x, ok
 
-    def _unconstrained(self, H, g, G, h, lb, ub, relax):  # type: ignore[no-untyped-def]
+    def _unconstrained(self, H, g, G, h, lb, ub, relax):
         """The minimiser of 1/2 x^T H x + g^T x if it meets G x <= h + relax and the box
         widened by relax, else None. H is positive definite (eps I), so when the free
         minimiser is feasible it is the constrained optimum, exactly."""
@@ -211,7 +213,7 @@ class QPController:
         return x
 
     def _solve(self, H, g, Aeq, beq, G, h, lb, ub, warm=True, checked=False
-               ):  # type: ignore[no-untyped-def]
+               ):
         """The backend's solve, never raising; ``checked``: H and g are known finite."""
         if not checked and not _finite_rows(H, g, beq, beq):  # (no level passes equalities)
             return np.zeros(H.shape[0]), False
@@ -221,7 +223,7 @@ class QPController:
             return np.zeros(H.shape[0]), False
         return x, ok and math.isfinite(float(x.sum()))
 
-    def _softened(self, H, g, G, h, lb, ub):  # type: ignore[no-untyped-def]
+    def _softened(self, H, g, G, h, lb, ub):
         """Level 1 with slack s >= 0 on every inequality row (rung 1)."""
         n, m = H.shape[0], G.shape[0]
         if m == 0:
@@ -239,7 +241,7 @@ class QPController:
         x, ok = self._solve(Hs, gs, np.zeros((0, n + m)), np.zeros(0), Gs, h, lbs, ubs)
         return x[:n], ok
 
-    def _solve_below(self, A_up, A, b, qdot, G, h, lb, ub):  # type: ignore[no-untyped-def]
+    def _solve_below(self, A_up, A, b, qdot, G, h, lb, ub):
         """A lower level in the null space Z of the rows kept above: q_dot = q_dot* + Z z.
 
         The levels above hold exactly by construction (no equality rows for the solver), and
@@ -269,7 +271,7 @@ class QPController:
 
 
 @kernel
-def _combine_boxes(lbs, ubs):  # type: ignore[no-untyped-def]
+def _combine_boxes(lbs, ubs):
     """The box (lb, ub) (nv,) of all constraints' boxes lbs, ubs (nb, nv): the largest lower
     and smallest upper bound, with lb lowered to ub where they cross (a joint beyond a limit:
     the box must stay non-empty)."""
@@ -286,7 +288,7 @@ def _combine_boxes(lbs, ubs):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def _binding(x, G, h, row_end, lbs, ubs, lb, ub, tol):  # type: ignore[no-untyped-def]
+def _binding(x, G, h, row_end, lbs, ubs, lb, ub, tol):
     """Which constraints bind at x (nv,): a row constraint r (its rows end at row_end[r]) when
     one of its rows has G x >= h - tol, a box constraint i when x is within tol of a bound of
     the combined box (lb, ub) that constraint i set."""
@@ -310,7 +312,7 @@ def _binding(x, G, h, row_end, lbs, ubs, lb, ub, tol):  # type: ignore[no-untype
 
 
 @kernel
-def _normal_equations(A, b, eps):  # type: ignore[no-untyped-def]
+def _normal_equations(A, b, eps):
     """H = A^T A + eps I (n, n) and g = -A^T b (n,) of min |A x - b|^2 + eps |x|^2, and
     whether A and b are finite."""
     finite = True
@@ -326,7 +328,7 @@ def _normal_equations(A, b, eps):  # type: ignore[no-untyped-def]
 
 @kernel
 def _lower_level(A_up, A, b, qdot, G, h, lb, ub, eps, rank_tol, relax
-                 ):  # type: ignore[no-untyped-def]
+                 ):
     """Null-space basis Z (n, k) of A_up, the level's H (k, k) and g (k,) in z, its free
     minimiser x = qdot + Z z (n,), and whether x meets the constraints to within relax."""
     n = A_up.shape[1]
@@ -351,7 +353,7 @@ def _lower_level(A_up, A, b, qdot, G, h, lb, ub, eps, rank_tol, relax
 
 
 @kernel
-def _lower_rows(G, h, Z, qdot, lb, ub, relax):  # type: ignore[no-untyped-def]
+def _lower_rows(G, h, Z, qdot, lb, ub, relax):
     """The constraints in z: rows [G Z; Z; -Z] <= [h - G qdot; ub - qdot; qdot - lb], each
     scaled to unit norm and widened by relax; rows z cannot move (a joint the levels above
     fix completely) are left out."""
@@ -389,7 +391,7 @@ def _lower_rows(G, h, Z, qdot, lb, ub, relax):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def _finite_rows(M, v, lb, ub):  # type: ignore[no-untyped-def]
+def _finite_rows(M, v, lb, ub):
     """No NaN or inf in M (m, n), v (m,), lb, ub."""
     for x in M.flat:
         if not math.isfinite(x):
@@ -404,7 +406,7 @@ def _finite_rows(M, v, lb, ub):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def _inside(x, G, h, lb, ub, tol):  # type: ignore[no-untyped-def]
+def _inside(x, G, h, lb, ub, tol):
     """G x <= h + tol and lb - tol <= x <= ub + tol (False for NaN)."""
     for i in range(G.shape[0]):
         gx = 0.0

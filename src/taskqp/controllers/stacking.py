@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -41,7 +42,7 @@ def stack_level(
     ``feedforward=False`` b_ff is None (only the projection mode's literal eq. 25 reads it)."""
     As, bs, bffs = [], [], []
     kept = 0
-    for i, (task, w) in enumerate(zip(level.tasks, level.roots)):
+    for i, (task, w) in enumerate(zip(level.tasks, level.roots, strict=False)):
         term = task.compute(state)
         k = term.A.shape[0]
         if k == 0:

@@ -12,8 +12,8 @@ overlap). It is an independent check of the pseudo-distance, computed three ways
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from functools import lru_cache
-from typing import Sequence
 
 import coal
 import numpy as np

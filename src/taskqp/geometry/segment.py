@@ -74,9 +74,9 @@ class PairField:
         self.world = world
         self.radii = np.asarray(radii, dtype=float)
         shapes = world.shapes
-        L, O = len(self.radii), len(shapes)
-        self.n_links, self.n_obstacles = L, O
-        if O == 0:
+        L, n_obs = len(self.radii), len(shapes)
+        self.n_links, self.n_obstacles = L, n_obs
+        if n_obs == 0:
             self.H = np.zeros((L, 0, 3))
             self.expo = np.ones((0, 3))
             self.quadric = np.zeros(0, bool)
@@ -110,7 +110,7 @@ class PairField:
 # -- kernels: one pair at a time, compiled (taskqp.jit) ---------------------------------------
 
 @kernel
-def _value(u, h, e, grad):  # type: ignore[no-untyped-def]
+def _value(u, h, e, grad):
     """S at u (3,) in the obstacle frame of a non-quadric hyperquadric (eq. 1), dS/du into
     grad (quadrics take the closed form inside the pair kernels)."""
     S = -1.0
@@ -124,7 +124,7 @@ def _value(u, h, e, grad):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def _slope(N, U, lam, h, e):  # type: ignore[no-untyped-def]
+def _slope(N, U, lam, h, e):
     """dS/dlambda and d2S/dlambda2 at lambda along N + lambda U (obstacle frame)."""
     d1 = 0.0
     d2 = 0.0
@@ -139,7 +139,7 @@ def _slope(N, U, lam, h, e):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def _minimiser(N, U, h, e, bisection_steps, newton_steps):  # type: ignore[no-untyped-def]
+def _minimiser(N, U, h, e, bisection_steps, newton_steps):
     """lambda* in [0, 1] minimising S(N + lambda U) for a non-quadric hyperquadric."""
     # S(lambda) is convex: its slope is monotone. Bisection on the slope's sign to a
     # 2^-20 bracket, then Newton steps kept inside the bracket (safeguarded).
@@ -167,7 +167,7 @@ def _minimiser(N, U, h, e, bisection_steps, newton_steps):  # type: ignore[no-un
 
 
 @kernel
-def _local(R, x, y, z):  # type: ignore[no-untyped-def]
+def _local(R, x, y, z):
     """R^T (x, y, z): a world vector in the obstacle frame."""
     return (R[0, 0] * x + R[1, 0] * y + R[2, 0] * z,
             R[0, 1] * x + R[1, 1] * y + R[2, 1] * z,
@@ -175,7 +175,7 @@ def _local(R, x, y, z):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def _world(R, x, y, z):  # type: ignore[no-untyped-def]
+def _world(R, x, y, z):
     """R (x, y, z): an obstacle-frame vector in the world frame."""
     return (R[0, 0] * x + R[0, 1] * y + R[0, 2] * z,
             R[1, 0] * x + R[1, 1] * y + R[1, 2] * z,
@@ -184,19 +184,19 @@ def _world(R, x, y, z):  # type: ignore[no-untyped-def]
 
 @kernel
 def _pairs(a, b, center, rotation, aligned, H, W, expo, quadric, bisection_steps, newton_steps
-           ):  # type: ignore[no-untyped-def]
+           ):
     """S (L, O), lambda* (L, O), closest point (L, O, 3) and dS/dx there (L, O, 3).
     W (L, O, 3) = 1 / H^2; aligned (O,): the obstacle's frame is the world's."""
-    L, O = a.shape[0], center.shape[0]
-    S = np.empty((L, O))
-    lam = np.empty((L, O))
-    point = np.empty((L, O, 3))
-    grad = np.empty((L, O, 3))
+    L, n_obs = a.shape[0], center.shape[0]
+    S = np.empty((L, n_obs))
+    lam = np.empty((L, n_obs))
+    point = np.empty((L, n_obs, 3))
+    grad = np.empty((L, n_obs, 3))
     N = np.empty(3)
     U = np.empty(3)
     u = np.empty(3)
     g = np.empty(3)
-    for o in range(O):
+    for o in range(n_obs):
         R = rotation[o]
         c0, c1, c2 = center[o, 0], center[o, 1], center[o, 2]
         for li in range(L):
@@ -234,15 +234,15 @@ def _pairs(a, b, center, rotation, aligned, H, W, expo, quadric, bisection_steps
 
 @kernel
 def _points(x, center, rotation, aligned, h_link, w_link, expo, quadric
-            ):  # type: ignore[no-untyped-def]
+            ):
     """S (P, O) and dS/dx (P, O, 3) at points x (P, 3); h_link (O, 3) inflated semi-axes,
     w_link = 1 / h_link^2."""
-    P, O = x.shape[0], center.shape[0]
-    S = np.empty((P, O))
-    grad = np.empty((P, O, 3))
+    P, n_obs = x.shape[0], center.shape[0]
+    S = np.empty((P, n_obs))
+    grad = np.empty((P, n_obs, 3))
     u = np.empty(3)
     g = np.empty(3)
-    for o in range(O):
+    for o in range(n_obs):
         R = rotation[o]
         for p in range(P):
             u0, u1, u2 = x[p, 0] - center[o, 0], x[p, 1] - center[o, 1], x[p, 2] - center[o, 2]

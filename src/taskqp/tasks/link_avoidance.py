@@ -93,7 +93,7 @@ class LinkAvoidance(Task):
             return self._none(state.robot.nv)
         li, oi, _ = pair
         lam = float(state.pairs.lam[li, oi])
-        return (1.0 - lam) * state.J_a[li] + lam * state.J_b[li]  # type: ignore[no-any-return]
+        return (1.0 - lam) * state.J_a[li] + lam * state.J_b[li]
 
     def compute_feedforward(self, state: CycleState) -> NDArray[np.float64]:
         """x0_dot (3,) [m/s] (eq. 23): speed(S) along n = grad S / |grad S|."""
@@ -102,7 +102,7 @@ class LinkAvoidance(Task):
             return np.zeros(0)
         li, oi, S = pair
         g = state.pairs.grad[li, oi]
-        return g * (self.speed(S) / max(math.sqrt(float(g @ g)), 1e-12))  # type: ignore[no-any-return]
+        return g * (self.speed(S) / max(math.sqrt(float(g @ g)), 1e-12))
 
     def compute_adjustment(self, state: CycleState, nominal: NDArray[np.float64]
                            ) -> NDArray[np.float64] | None:

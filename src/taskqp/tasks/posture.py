@@ -77,7 +77,7 @@ class Posture(Task):
         """(q - q_ref) / range (nq,), every joint counted alike."""
         self._constants(state)
         q_ref = state.q_start if self._q_ref is None else self._q_ref
-        return self._scale * (state.q - q_ref)  # type: ignore[no-any-return]
+        return self._scale * (state.q - q_ref)
 
     def compute_jacobian(self, state: CycleState) -> NDArray[np.float64]:
         self._constants(state)

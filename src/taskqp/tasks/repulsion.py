@@ -115,7 +115,7 @@ class DynamicRepulsion:
             v = self.drive.nominal(state)
         else:
             v = state.xd_dot
-        return _adjustment(state.x_ee, v, S, grad, state.world.center, float(self.beta),  # type: ignore[no-any-return]
+        return _adjustment(state.x_ee, v, S, grad, state.world.center, float(self.beta),
                            float(self.threshold), float(self.min_S), self.cutoff == "smooth",
                            float(self.scale), float(self.max_speed))
 
@@ -126,15 +126,15 @@ class DynamicRepulsion:
 
 
 @kernel
-def _field(x, v, S, grad_S, centers, beta, threshold, min_S, smooth):  # type: ignore[no-untyped-def]
+def _field(x, v, S, grad_S, centers, beta, threshold, min_S, smooth):
     """U (O,), F (O, 3) of eqs. 17-19, one obstacle at a time (see DynamicRepulsion.field)."""
-    O = S.shape[0]
-    U = np.zeros(O)
-    F = np.zeros((O, 3))
+    n_obs = S.shape[0]
+    U = np.zeros(n_obs)
+    F = np.zeros((n_obs, 3))
     speed = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
     if speed == 0.0:
         return U, F
-    for o in range(O):
+    for o in range(n_obs):
         s = S[o]
         if not s < threshold:
             continue  # outside the zone (or NaN): no field
@@ -160,7 +160,7 @@ def _field(x, v, S, grad_S, centers, beta, threshold, min_S, smooth):  # type: i
 
 @kernel
 def _adjustment(x, v, S, grad_S, centers, beta, threshold, min_S, smooth, scale, max_speed
-                ):  # type: ignore[no-untyped-def]
+                ):
     """Delta x_adj = scale * sum of F over obstacles (3,), capped at max_speed [m/s]."""
     _, F = _field(x, v, S, grad_S, centers, beta, threshold, min_S, smooth)
     dx = np.zeros(3)

@@ -110,7 +110,7 @@ class Tracking(Task):
 
 
 @kernel
-def _feedback(e, k0, k, cap):  # type: ignore[no-untyped-def]
+def _feedback(e, k0, k, cap):
     """K_e (-e) with K_e = diag(k0 + k |e|) (eqs. 24, 26) for e = x_ee - x_d, |K_e e| capped
     at cap."""
     fb = np.empty(3)

@@ -119,7 +119,7 @@ def build(out: str | Path = "docs", quick: bool = False, jobs: int | None = None
     meta = {
         "invocation": invocation,
         "quick": quick,
-        "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        "date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC"),
         "commit": _git_commit(),
         "jobs": jobs,
         "wall_time_s": wall,

@@ -7,8 +7,9 @@ those sources, and the test of ``taskqp report --quick`` checks them against the
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 HOLDS = "holds"
 COHERENT = "holds only in the coherent reading"

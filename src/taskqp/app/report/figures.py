@@ -6,8 +6,9 @@ writes one PNG; one panel per stack, the paper's figure number in the title.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import matplotlib
 
@@ -32,7 +33,7 @@ def _save(fig: Any, path: Path) -> Path:
     return path
 
 
-def _grid(n: int, title: str, size: tuple[float, float] = (6.0, 3.6), **kw: Any):  # type: ignore[no-untyped-def]
+def _grid(n: int, title: str, size: tuple[float, float] = (6.0, 3.6), **kw: Any):
     cols = 2 if n > 1 else 1
     rows = (n + cols - 1) // cols
     fig, axes = plt.subplots(rows, cols, figsize=(size[0] * cols, size[1] * rows),
@@ -58,7 +59,7 @@ def arm_paths(sc: Scenario, runs: Sequence[Run], path: Path, n_poses: int = 7) -
     ref = sc.reference.sample(ts)
     u, v = np.mgrid[0:2 * np.pi:24j, 0:np.pi:12j]
     cmap = plt.get_cmap("viridis")
-    for ax, run in zip(axes, runs):
+    for ax, run in zip(axes, runs, strict=False):
         s = run["series"]
         for j, o in enumerate(sc.obstacles):
             r = o.semi_axes
@@ -92,7 +93,7 @@ def pseudo_distance(sc: Scenario, runs: Sequence[Run], path: Path) -> Path:
     """Fig. 7 / 11: minimum pseudo-distance of the arm to each obstacle against time."""
     fig, axes = _grid(len(runs), "Minimum pseudo-distance S (eq. 9) to each obstacle "
                       "(paper Fig. 7 / 11)")
-    for ax, run in zip(axes, runs):
+    for ax, run in zip(axes, runs, strict=False):
         s = run["series"]
         for j, o in enumerate(sc.obstacles):
             ax.plot(s["t"], s["S_min"][:, j], color=OBSTACLE_COLORS[j % len(OBSTACLE_COLORS)],
@@ -110,7 +111,7 @@ def pseudo_distance(sc: Scenario, runs: Sequence[Run], path: Path) -> Path:
 def tracking_error(sc: Scenario, runs: Sequence[Run], path: Path, bound: float) -> Path:
     """Fig. 8 / 12: tracking error, total and per axis, with the geometric lower bound."""
     fig, axes = _grid(len(runs), "Tracking error x_d - x (paper Fig. 8 / 12)")
-    for ax, run in zip(axes, runs):
+    for ax, run in zip(axes, runs, strict=False):
         s = run["series"]
         e = 1e3 * (s["x_d"] - s["x_ee"])
         ax.plot(s["t"], np.linalg.norm(e, axis=1), color="black", lw=1.6, label="|e|")
@@ -132,7 +133,7 @@ def joint_angles(sc: Scenario, runs: Sequence[Run], path: Path) -> Path:
     fig, axes = _grid(len(runs), "Joint angles (paper Fig. 9 / 14); dashed: the limits "
                       + ", ".join(f"±{v:g}°" for v in levels) + "; dots: beyond a limit")
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for ax, run in zip(axes, runs):
+    for ax, run in zip(axes, runs, strict=False):
         s = run["series"]
         q = np.degrees(s["q"])
         for i in range(q.shape[1]):
@@ -155,7 +156,7 @@ def repulsion(sc: Scenario, runs: Sequence[Run], path: Path) -> Path:
     """Fig. 13: the repulsive velocity adjustment Delta x_adj per axis against time."""
     fig, axes = _grid(len(runs), "Virtual repulsion Δx_adj = scale · F (eqs. 17-20, paper "
                       "Fig. 13)")
-    for ax, run in zip(axes, runs):
+    for ax, run in zip(axes, runs, strict=False):
         s = run["series"]
         t = s["t"][: len(s["repulsion"])]
         for i, axis in enumerate("xyz"):

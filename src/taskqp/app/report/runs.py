@@ -14,7 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from ...errors import TaskqpError
+from ...errors import ConfigError, TaskqpError
+from ...reference import Circle, Timing
 from ..metrics import intervals
 
 #: the paper's threshold d_pm read as a bound on S: the activation zone of the shipped stacks
@@ -61,7 +62,7 @@ class RunSpec:
     key: str
     tasks: str
     dt: float | None = None
-    timing: str | None = None
+    timing: Timing | None = None
     threshold: float | None = None
     params: tuple[tuple[str, Any], ...] = ()
     series: bool = False
@@ -106,13 +107,14 @@ def plan(quick: bool = False) -> Plan:
     sc = load_scenario(SCENARIO)
     base = {name: load_stack(name, sc).parameters() for name, _ in STACKS}
     runs: list[RunSpec] = []
+    timings: tuple[Timing, Timing] = ("smooth", "constant")
     for name, _ in STACKS:
-        for timing in ("smooth", "constant"):
+        for timing in timings:
             runs.append(RunSpec(name if timing == "smooth" else f"{name}@constant", name,
                                 dt=dt_main, timing=timing, series=True))
         for dt in dts:
             if dt != dt_main:
-                for timing in ("smooth", "constant"):
+                for timing in timings:
                     runs.append(RunSpec(f"{name}@dt={dt:g},{timing}", name, dt=dt, timing=timing))
         runs.append(RunSpec(f"{name}@threshold=9", name, dt=dt_main, threshold=9.0))
     # the QP's hard bound read as S >= d_pm and as S >= d_pm^2 (eq. 11 literally)
@@ -162,6 +164,8 @@ def run(spec: RunSpec) -> dict[str, Any]:
     try:
         sc = load_scenario(spec.scenario, dt=spec.dt)
         if spec.timing is not None:
+            if not isinstance(sc.reference, Circle):
+                raise ConfigError("timing", spec.timing, "a scenario whose reference is a Circle")
             sc = dataclasses.replace(sc, reference=dataclasses.replace(sc.reference,
                                                                       timing=spec.timing))
         st = load_stack(spec.tasks, sc)

@@ -10,14 +10,15 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from ...geometry import Hyperquadric, clearance
 from ...geometry.segment import PairField
-from ...world import World
-from ...reference import Circle
+from ...reference import Circle, Timing
 from ...robot import RobotModel, load_robot
+from ...world import World
 from ..scenario import Scenario
 
 KINDS = ("sphere", "ellipsoid", "hyperquadric")
@@ -74,7 +75,7 @@ def _obstacle(rng: np.random.Generator, name: str, kind: str, center: np.ndarray
     return Hyperquadric(name, center, axes, exponents=exps, rotation=_rotation(rng))
 
 
-def make_scene(spec: SceneSpec) -> tuple[Scenario, dict[str, object]]:
+def make_scene(spec: SceneSpec) -> tuple[Scenario, dict[str, Any]]:
     """The scenario of ``spec`` and a description of what was drawn.
 
     Raises:
@@ -97,9 +98,9 @@ def make_scene(spec: SceneSpec) -> tuple[Scenario, dict[str, object]]:
     theta0 = float(rng.uniform(0.0, 2.0 * math.pi))
     center = ee - radius * np.array([math.cos(theta0), math.sin(theta0), 0.0])
     period = float(rng.uniform(2.0, 4.0))
-    timing = str(rng.choice(["smooth", "constant"]))
-    ref = Circle(center=center, radius=radius, period=period, timing=timing,  # type: ignore[arg-type]
-                 theta0=theta0)
+    timing: Timing = "smooth" if str(rng.choice(["smooth", "constant"])) == "smooth" \
+        else "constant"
+    ref = Circle(center=center, radius=radius, period=period, timing=timing, theta0=theta0)
     a, b = robot.segments(q0)
     obstacles: list[Hyperquadric] = []
     placed: list[str] = []
