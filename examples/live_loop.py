@@ -20,8 +20,12 @@ import pinocchio as pin
 import rerun as rr
 
 import taskqp
-from taskqp.constraints import (JointAccelerationLimits, JointPositionLimits,
-                                JointVelocityLimits, PseudoDistance)
+from taskqp.constraints import (
+    JointAccelerationLimits,
+    JointPositionLimits,
+    JointVelocityLimits,
+    PseudoDistance,
+)
 from taskqp.tasks import AdaptiveGain, Damping, DynamicRepulsion, Posture, Tracking
 
 DT = 0.001  # [s] a 1 kHz loop

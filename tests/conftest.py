@@ -14,10 +14,12 @@ def paper():
     return taskqp.load_scenario("paper_iiwa14")
 
 
-def state_at(sc, q, t=0.0, qdot_prev=None, q_start=None, world=None, qdot=None):
+def state_at(sc, q, t=0.0, qdot_prev=None, q_start=None, world=None, qdot=None,
+             read_only=False):
     """A cycle state of scenario ``sc`` at (q, t), its target from the scenario's reference."""
     robot = sc.robot
-    s = CycleState(robot, world if world is not None else taskqp.World(sc.obstacles), sc.dt)
+    s = CycleState(robot, world if world is not None else taskqp.World(sc.obstacles), sc.dt,
+                   read_only=read_only)
     q = np.array(q, dtype=float)
     s.begin(q, t, np.zeros(robot.nv) if qdot_prev is None else np.asarray(qdot_prev, float),
             q.copy() if q_start is None else np.asarray(q_start, float), qdot)

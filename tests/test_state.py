@@ -74,11 +74,27 @@ def test_queries_are_cached_for_the_cycle_and_dropped_at_the_next(paper):
     assert s.pairs is not first and not np.allclose(s.pairs.S, first.S)
 
 
-def test_what_the_state_hands_out_is_read_only(paper):
-    s = state_at(paper, paper.q0)
-    for a in (s.x_ee, s.J_ee, s.a, s.J_b, s.pairs.S, s.pairs.grad, s.ee_pseudo_distance()[0]):
+def test_a_strict_state_hands_out_read_only_arrays(paper):
+    s = state_at(paper, paper.q0, read_only=True)
+    for a in (s.x_ee, s.J_ee, s.a, s.J_b, s.pairs.S, s.pairs.grad, s.ee_pseudo_distance()[0],
+              s.frame_jacobian(paper.robot.ee_frame)):
         with pytest.raises(ValueError):
             a[...] = 0.0
+
+
+def test_no_shipped_task_or_constraint_writes_into_the_state(paper):
+    """Every shipped stack runs a few cycles in a strict controller: a write into any array
+    of the state would raise there."""
+    from taskqp.app.config import available, load_stack
+
+    for name in available("tasks"):
+        st = load_stack(name, paper)
+        ctrl = taskqp.Controller(st, paper.robot, taskqp.World(paper.obstacles), paper.dt,
+                                 strict=True)
+        q = paper.q0.copy()
+        for k in range(30):
+            res = ctrl.step(q, 1.0 + k * paper.dt, paper.reference)
+            q = q + res.qdot * paper.dt
 
 
 def test_memo_computes_once_per_cycle(paper):

@@ -90,10 +90,13 @@ class Controller:
         world: the obstacles; the user's loop moves them with :meth:`World.set_pose` between
             cycles (None: a world with no obstacles).
         dt: the control period [s] (barrier rates and acceleration limits depend on it).
+        strict: hand tasks read-only arrays (a task that writes into the state fails at once)
+            and check every task's rows at the boundary, shipped ones included; for
+            developing a task (slower, and it compiles extra kernel specialisations).
     """
 
     def __init__(self, stack: Stack, robot: RobotModel, world: World | None = None,
-                 dt: float = 1e-3) -> None:
+                 dt: float = 1e-3, strict: bool = False) -> None:
         if not (isinstance(dt, (int, float)) and np.isfinite(dt) and dt > 0):
             raise ConfigError("dt", dt, "a positive control period [s]")
         if world is None:
@@ -101,7 +104,7 @@ class Controller:
         if not isinstance(world, World):
             raise ConfigError("world", world, "a taskqp.World")
         self.stack, self.robot, self.world, self.dt = stack, robot, world, float(dt)
-        self.state = CycleState(robot, world, dt)
+        self.state = CycleState(robot, world, dt, read_only=strict)
         self.mode = stack.mode_controller()
         self.guard = stack.guard
         self._fields = [c for c in stack.components() if isinstance(c, DynamicRepulsion)]
@@ -183,8 +186,7 @@ class Controller:
             rep = state.memoized(f)
             if rep is not None:
                 break
-        out.flags.writeable = False  # the controller's memory of its command: read-only
-        self._prev = out
+        self._prev[:] = out  # the controller's own copy: the caller may keep or change out
         t2 = time.perf_counter()
         return StepResult(qdot=out, status=sol.status, levels=sol.levels, active=sol.active,
                           S_min=S_min, x_ee=state.x_ee, x_d=x_d,

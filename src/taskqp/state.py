@@ -5,9 +5,12 @@ cycle the controller gives it the measured joint state, the time and the target;
 else (forward kinematics, point and frame Jacobians, the link x obstacle pairs, the end
 effector's pseudo-distance) is computed the first time a task or constraint asks for it and
 cached until the next cycle, so a stack pays only for what it uses and a new task needs no edit
-here. Tasks and constraints only read it: the arrays it hands out are read-only, and a quantity
-several of them share (the repulsive adjustment) is computed once by its owner through
-:meth:`CycleState.memo` and handed to whoever asks.
+here. Tasks and constraints only read it, and a quantity several of them share (the repulsive
+adjustment) is computed once by its owner through :meth:`CycleState.memo` and handed to
+whoever asks. With ``read_only=True`` (``Controller(strict=True)``, for developing a task)
+every array it hands out is read-only, so a task that writes into one fails at once; by default
+they are not, because numba compiles a kernel anew for every mix of read-only and writable
+arguments, and the loop must never compile.
 """
 
 from __future__ import annotations
@@ -28,9 +31,6 @@ T = TypeVar("T")
 _MISSING = object()
 
 
-def _frozen(a: NDArray[Any]) -> NDArray[Any]:
-    a.flags.writeable = False
-    return a
 
 
 class CycleState:
@@ -50,8 +50,10 @@ class CycleState:
         :meth:`frame_jacobian`, :meth:`memo`.
     """
 
-    def __init__(self, robot: RobotModel, world: World, dt: float) -> None:
+    def __init__(self, robot: RobotModel, world: World, dt: float, read_only: bool = False
+                 ) -> None:
         self.robot = robot
+        self.read_only = read_only
         self.world = world
         self.dt = float(dt)
         self.field = PairField(world, robot.radii)
@@ -149,7 +151,8 @@ class CycleState:
         for i, j in enumerate(self._ujoints):
             M[i] = oMi[j].homogeneous if j else self._world_M
         pts, Jp = _points_and_jacobians(M, self._pj, self._local, data.J, self._moves)
-        _frozen(pts), _frozen(Jp)
+        if self.read_only:
+            _freeze(pts, Jp)
         L = self.n_links
         self._a, self._b, self._x_ee = pts[:L], pts[L : 2 * L], pts[2 * L]
         self._J_a, self._J_b, self._J_ee = Jp[:L], Jp[L : 2 * L], Jp[2 * L]
@@ -210,8 +213,10 @@ class CycleState:
             if not self._kin:
                 self._kinematics()
             rf = pin.LOCAL_WORLD_ALIGNED if world_aligned else pin.LOCAL
-            J = self._frames[key] = _frozen(pin.getFrameJacobian(
-                self.robot.model, self.robot.data, fid, rf))
+            J = self._frames[key] = pin.getFrameJacobian(
+                self.robot.model, self.robot.data, fid, rf)
+            if self.read_only:
+                _freeze(J)
         return J
 
     # -- distances ----------------------------------------------------------------------------
@@ -220,7 +225,8 @@ class CycleState:
         """Every link x obstacle pair: S, lambda*, closest point, grad S (eqs. 4-9)."""
         if self._pairs is None:
             p = self.field.evaluate(self.a, self.b)
-            _frozen(p.S), _frozen(p.lam), _frozen(p.point), _frozen(p.grad)
+            if self.read_only:
+                _freeze(p.S, p.lam, p.point, p.grad)
             self._pairs = p
         return self._pairs
 
@@ -237,7 +243,9 @@ class CycleState:
         """S (O,) and dS/dx (O, 3) at the end effector, inflated by the last link's radius."""
         if self._ee_pd is None:
             S, g = self.field.at_points(self.x_ee[None], self.n_links - 1)
-            self._ee_pd = (_frozen(S[0]), _frozen(g[0]))
+            self._ee_pd = (S[0], g[0])
+            if self.read_only:
+                _freeze(*self._ee_pd)
         return self._ee_pd
 
     # -- shared terms -------------------------------------------------------------------------
@@ -253,6 +261,11 @@ class CycleState:
     def memoized(self, owner: object) -> Any:
         """What ``owner`` computed through :meth:`memo` this cycle, or None."""
         return self._memo.get(id(owner))
+
+
+def _freeze(*arrays: NDArray[Any]) -> None:
+    for a in arrays:
+        a.flags.writeable = False
 
 
 @kernel

@@ -15,8 +15,16 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import taskqp
-from taskqp.tasks import (AdaptiveGain, ConstantGain, Damping, DynamicRepulsion, LinkAvoidance,
-                          Posture, Task, Tracking)
+from taskqp.tasks import (
+    AdaptiveGain,
+    ConstantGain,
+    Damping,
+    DynamicRepulsion,
+    LinkAvoidance,
+    Posture,
+    Task,
+    Tracking,
+)
 
 from ..conftest import state_at
 

@@ -63,7 +63,7 @@ class Barrier(Constraint):
 
     def rows(self, state: CycleState) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         h, J, h_t = self.compute_barrier(state)
-        if not self.trusted:
+        if not self.trusted or state.read_only:
             J = checks.matrix(self, "compute_barrier (dh/dq)", J, state.robot.nv)
             h = checks.vector(self, "compute_barrier (h)", h, J.shape[0])
             if h_t is not None:

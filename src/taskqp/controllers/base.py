@@ -63,9 +63,6 @@ def braked(n_levels: int) -> tuple[LevelStatus, ...]:
 class ModeController(Protocol):
     """A controller mode: made once per stack and robot, called once a cycle."""
 
-    mode: str
-    solver: str
-
     def solve(self, state: CycleState) -> Solution:
         """The command of this cycle; never raises on numerical trouble (non-finite numbers,
         a solver that fails), only on programming errors in tasks or constraints."""

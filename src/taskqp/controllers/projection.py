@@ -39,9 +39,6 @@ class ProjectionController:
         rcond: relative cut-off for singular values when damping is 0.
     """
 
-    mode = "projection"
-    solver = "pinv"
-
     def __init__(
         self,
         levels: Sequence[Sequence[Task]],

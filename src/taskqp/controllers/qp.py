@@ -56,8 +56,6 @@ class QPController:
         active_tol: a row or bound within this of the command binds [rad/s, or the row's unit].
     """
 
-    mode = "qp"
-
     def __init__(
         self,
         levels: Sequence[Sequence[Task]],
@@ -76,7 +74,6 @@ class QPController:
         self._rows = [c for c in self.constraints if type(c).rows is not Constraint.rows]
         self._names = tuple(type(c).__name__ for c in self._rows + self._boxes)
         self.backend = backend
-        self.solver = backend.name
         self.eps = regularization
         self.rank_tol = rank_tol
         self.slack_weight = slack_weight
@@ -114,7 +111,7 @@ class QPController:
         m = 0
         for i, c in enumerate(self._rows):
             G, h = c.rows(state)
-            if not c.trusted:
+            if not c.trusted or state.read_only:
                 G = checks.matrix(c, "rows (G)", G, nv)
                 h = checks.vector(c, "rows (h)", h, G.shape[0])
             if G.shape[0]:

@@ -64,7 +64,8 @@ class Task(ABC):
     #: freedom and leave nothing to the levels below).
     regularizer: bool = False
     #: the task's rows are checked at the boundary (shape, dtype, memory order) every cycle;
-    #: the shipped tasks, whose outputs are the core's own arrays, skip it
+    #: the shipped tasks, whose outputs are the core's own arrays, skip it (except in a
+    #: ``Controller(strict=True)``)
     trusted: bool = False
 
     @abstractmethod
@@ -96,7 +97,8 @@ class Task(ABC):
         J = self.compute_jacobian(state)
         e = self.compute_error(state)
         ff = self.compute_feedforward(state)
-        if not self.trusted:
+        checked = not self.trusted or state.read_only
+        if checked:
             J = checks.matrix(self, "compute_jacobian", J, state.robot.nv)
             k = J.shape[0]
             if e is not None:
@@ -110,13 +112,13 @@ class Task(ABC):
             b = np.zeros(k) if ff is None else ff
         else:
             b = self.compute_feedback(state, e)
-            if not self.trusted:
+            if checked:
                 b = checks.vector(self, "compute_feedback", b, k)
             if ff is not None:
                 b = ff + b
         adj = self.compute_adjustment(state, b)
         if adj is not None:
-            if not self.trusted:
+            if checked:
                 adj = checks.vector(self, "compute_adjustment", adj, k)
             b = b + adj
         # the feed-forward of eq. 25's literal compensation: the target's velocity of a task

@@ -1,0 +1,304 @@
+"""Every compiled kernel against its plain numpy twin (tests/kernels/twins.py) on random
+inputs: the kernels are loops written for speed, the twins the same formulas written for
+reading; they must agree (to rounding)."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.spatial.transform import Rotation
+
+from taskqp import guard, state
+from taskqp.constraints import joint_acceleration_limit as jal
+from taskqp.constraints import joint_position_limit as jpl
+from taskqp.constraints import joint_velocity_limit as jvl
+from taskqp.constraints import pseudo_distance as pd
+from taskqp.controllers import projection, qp
+from taskqp.geometry import segment
+from taskqp.tasks import repulsion, tracking
+
+from . import twins
+
+seeds = st.integers(0, 2**32 - 1)
+EX = settings(max_examples=60, deadline=None)
+
+
+def close(a, b, tol=1e-9):
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    assert a.shape == b.shape, (a.shape, b.shape)
+    assert np.allclose(a, b, rtol=tol, atol=tol, equal_nan=True), np.max(np.abs(a - b))
+
+
+def _obstacles(rng, n_obs, L):
+    center = rng.uniform(-0.5, 0.5, (n_obs, 3))
+    rotation = Rotation.random(n_obs, random_state=rng.integers(2**31)).as_matrix()
+    aligned = rng.random(n_obs) < 0.3
+    rotation[aligned] = np.eye(3)
+    H = rng.uniform(0.02, 0.3, (L, n_obs, 3))
+    quadric = rng.random(n_obs) < 0.5
+    expo = np.where(quadric[:, None], 1.0, rng.uniform(1.0, 4.0, (n_obs, 3)))
+    return center, np.ascontiguousarray(rotation), aligned, H, expo, quadric
+
+
+# -- geometry ---------------------------------------------------------------------------------
+@EX
+@given(seed=seeds)
+def test_value_slope_minimiser_local_world(seed):
+    rng = np.random.default_rng(seed)
+    u, h, e = rng.normal(size=3), rng.uniform(0.05, 1, 3), rng.uniform(1, 4, 3)
+    g = np.empty(3)
+    S = segment._value(u, h, e, g)
+    S2, g2 = twins.value(u, h, e)
+    close(S, S2)
+    close(g, g2)
+    N, U, lam = rng.normal(size=3), rng.normal(size=3), float(rng.random())
+    close(segment._slope(N, U, lam, h, e), twins.slope(N, U, lam, h, e))
+    close(segment._minimiser(N, U, h, e, 20, 5), twins.minimiser(N, U, h, e, 20, 5), 1e-7)
+    R = Rotation.random(random_state=seed % 2**31).as_matrix()
+    close(segment._local(R, *u), R.T @ u)
+    close(segment._world(R, *u), R @ u)
+
+
+@EX
+@given(seed=seeds, n_obs=st.integers(0, 4), L=st.integers(1, 5))
+def test_pairs(seed, n_obs, L):
+    rng = np.random.default_rng(seed)
+    a, b = rng.uniform(-0.6, 0.6, (L, 3)), rng.uniform(-0.6, 0.6, (L, 3))
+    center, rotation, aligned, H, expo, quadric = _obstacles(rng, n_obs, L)
+    got = segment._pairs(a, b, center, rotation, aligned, H, 1.0 / H**2, expo, quadric, 20, 5)
+    want = twins.pairs(a, b, center, rotation, H, expo, quadric, 20, 5)
+    # S at the minimiser is flat in lambda: tight; lambda, the point and grad S (steep for high
+    # exponents) carry the Newton iteration's last rounding
+    close(got[0], want[0], 1e-9)
+    for x, y in zip(got[1:], want[1:], strict=True):
+        close(x, y, 1e-5)
+
+
+@EX
+@given(seed=seeds, n_obs=st.integers(0, 4), P=st.integers(1, 4))
+def test_points(seed, n_obs, P):
+    rng = np.random.default_rng(seed)
+    x = rng.uniform(-0.6, 0.6, (P, 3))
+    center, rotation, aligned, H, expo, quadric = _obstacles(rng, n_obs, 1)
+    got = segment._points(x, center, rotation, aligned, H[0], 1.0 / H[0] ** 2, expo, quadric)
+    want = twins.points(x, center, rotation, H[0], expo)
+    for g, w in zip(got, want, strict=True):
+        close(g, w)
+
+
+# -- state ------------------------------------------------------------------------------------
+@EX
+@given(seed=seeds, nv=st.integers(1, 8), P=st.integers(1, 9))
+def test_points_and_jacobians(seed, nv, P):
+    rng = np.random.default_rng(seed)
+    nj = 4
+    M = np.zeros((nj, 4, 4))
+    M[:, :3, :3] = Rotation.random(nj, random_state=seed % 2**31).as_matrix()
+    M[:, :3, 3], M[:, 3, 3] = rng.normal(size=(nj, 3)), 1.0
+    pj = rng.integers(0, nj, P)
+    local, J6 = rng.normal(size=(P, 3)), rng.normal(size=(6, nv))
+    moves = rng.random((P, nv)) < 0.7
+    got = state._points_and_jacobians(M, pj, local, J6, moves)
+    want = twins.points_and_jacobians(M, pj, local, J6, moves)
+    close(got[0], want[0])
+    close(got[1], want[1])
+
+
+# -- tasks ------------------------------------------------------------------------------------
+@EX
+@given(seed=seeds, cap=st.sampled_from([np.inf, 0.5, 0.01]))
+def test_feedback(seed, cap):
+    rng = np.random.default_rng(seed)
+    e, k0, k = rng.normal(0, 0.1, 3), rng.uniform(0, 60, 3), rng.uniform(0, 500, 3)
+    close(tracking._feedback(e, k0, k, cap), twins.feedback(e, k0, k, cap))
+
+
+@EX
+@given(seed=seeds, n_obs=st.integers(0, 5), smooth=st.booleans(),
+       beta=st.sampled_from([1.0, 2.0, 2.5]))
+def test_field_and_adjustment(seed, n_obs, smooth, beta):
+    rng = np.random.default_rng(seed)
+    x, v = rng.normal(size=3), rng.normal(size=3) * (rng.random() > 0.1)
+    S, grad, centers = rng.uniform(-0.2, 5.0, n_obs), rng.normal(size=(n_obs, 3)), \
+        rng.normal(size=(n_obs, 3))
+    got = repulsion._field(x, v, S, grad, centers, beta, 3.0, 0.05, smooth)
+    want = twins.field(x, v, S, grad, centers, beta, 3.0, 0.05, smooth)
+    close(got[0], want[0])
+    close(got[1], want[1])
+    for cap in (10.0, 0.01):
+        close(repulsion._adjustment(x, v, S, grad, centers, beta, 3.0, 0.05, smooth, 0.05, cap),
+              twins.adjustment(x, v, S, grad, centers, beta, 3.0, 0.05, smooth, 0.05, cap))
+
+
+# -- constraints ------------------------------------------------------------------------------
+@EX
+@given(seed=seeds, L=st.integers(1, 5), n_obs=st.integers(1, 4), max_pairs=st.integers(1, 8),
+       nv=st.integers(1, 8))
+def test_barriers_and_rows(seed, L, n_obs, max_pairs, nv):
+    rng = np.random.default_rng(seed)
+    S = rng.uniform(-0.5, 6.0, (L, n_obs))
+    lam, grad = rng.random((L, n_obs)), rng.normal(size=(L, n_obs, 3))
+    J_a, J_b = rng.normal(size=(L, 3, nv)), rng.normal(size=(L, 3, nv))
+    J_a[0] = J_b[0] = 0.0  # a link no joint moves: its rows are dropped
+    got = pd._barriers(S, lam, grad, J_a, J_b, 3.0, max_pairs, 0.2)
+    want = twins.barriers(S, lam, grad, J_a, J_b, 3.0, max_pairs, 0.2)
+    close(got[0], want[0])
+    close(got[1], want[1])
+    got = pd._rows(S, lam, grad, J_a, J_b, 3.0, max_pairs, 0.2, 50.0)
+    want = twins.rows(S, lam, grad, J_a, J_b, 3.0, max_pairs, 0.2, 50.0)
+    close(got[0], want[0])
+    close(got[1], want[1])
+
+
+@EX
+@given(seed=seeds, nv=st.integers(1, 8))
+def test_joint_boxes(seed, nv):
+    rng = np.random.default_rng(seed)
+    lb0, ub0 = -rng.uniform(0, 3, nv), rng.uniform(0, 3, nv)
+    q, q_lo, q_hi = rng.normal(size=nv), -rng.uniform(0, 3, nv), rng.uniform(0, 3, nv)
+    q_lo[0], q_hi[-1] = -np.inf, np.inf
+    v, prev, a = rng.uniform(0.1, 3, nv), rng.normal(size=nv), rng.uniform(1, 50, nv)
+    for kern, twin, args in [
+        (jvl._velocity_box, twins.velocity_box, (v, 0.7)),
+        (jpl._position_box, twins.position_box, (q, q_lo, q_hi, 0.01, 20.0)),
+        (jal._acceleration_box, twins.acceleration_box, (prev, a, 1e-3)),
+    ]:
+        lb, ub = lb0.copy(), ub0.copy()
+        kern(*args, lb, ub)
+        wl, wu = twin(*args, lb0, ub0)
+        close(lb, wl)
+        close(ub, wu)
+
+
+# -- qp ---------------------------------------------------------------------------------------
+@EX
+@given(seed=seeds, nb=st.integers(0, 4), nv=st.integers(1, 8))
+def test_combine_boxes_and_binding(seed, nb, nv):
+    rng = np.random.default_rng(seed)
+    lbs, ubs = -rng.uniform(0, 2, (nb, nv)), rng.uniform(-0.5, 2, (nb, nv))
+    got = qp._combine_boxes(lbs, ubs)
+    want = twins.combine_boxes(lbs, ubs)
+    close(got[0], want[0])
+    close(got[1], want[1])
+    lb, ub = got
+    m = int(rng.integers(0, 5))
+    G, x = rng.normal(size=(m, nv)), np.clip(rng.normal(size=nv), lb, ub)
+    h = G @ x + rng.choice([0.0, 1.0], m)  # some rows exactly binding
+    row_end = np.sort(rng.integers(0, m + 1, int(rng.integers(0, 3))))
+    if len(row_end):
+        row_end[-1] = m
+    got = qp._binding(x, G, h, row_end.astype(np.int64), lbs, ubs, lb, ub, 1e-6)
+    assert np.array_equal(got, twins.binding(x, G, h, row_end, lbs, ubs, lb, ub, 1e-6))
+
+
+@EX
+@given(seed=seeds, k=st.integers(0, 9), n=st.integers(1, 8), bad=st.booleans())
+def test_normal_equations_finite_rows_inside(seed, k, n, bad):
+    rng = np.random.default_rng(seed)
+    A, b = rng.normal(size=(k, n)), rng.normal(size=k)
+    if bad and k:
+        A[rng.integers(k), rng.integers(n)] = rng.choice([np.nan, np.inf])
+    got, want = qp._normal_equations(A, b, 1e-10), twins.normal_equations(A, b, 1e-10)
+    if not bad:
+        close(got[0], want[0])
+        close(got[1], want[1])
+    assert got[2] == want[2]
+    lb, ub = -rng.uniform(0, 1, n), rng.uniform(0, 1, n)
+    assert qp._finite_rows(A, b, lb, ub) == twins.finite_rows(A, b, lb, ub)
+    x, G = rng.uniform(-1, 1, n), rng.normal(size=(3, n))
+    h = G @ x + rng.normal(0, 0.1, 3)
+    for tol in (0.0, 0.2):
+        assert qp._inside(x, G, h, lb, ub, tol) == twins.inside(x, G, h, lb, ub, tol)
+
+
+@EX
+@given(seed=seeds, n=st.integers(2, 8), k_up=st.integers(1, 8), k=st.integers(1, 8))
+def test_lower_level_and_rows(seed, n, k_up, k):
+    rng = np.random.default_rng(seed)
+    A_up, A, b = rng.normal(size=(k_up, n)), rng.normal(size=(k, n)), rng.normal(size=k)
+    qdot, G, h = rng.normal(size=n), rng.normal(size=(3, n)), rng.uniform(0, 2, 3)
+    lb, ub = -rng.uniform(1, 3, n), rng.uniform(1, 3, n)
+    got = qp._lower_level(A_up, A, b, qdot, G, h, lb, ub, 1e-10, 1e-9, 1e-7)
+    want = twins.lower_level(A_up, A, b, qdot, G, h, lb, ub, 1e-10, 1e-9, 1e-7)
+    assert got[0].shape == want[0].shape
+    if got[0].shape[1]:
+        # the basis is unique up to a rotation: compare what does not depend on it
+        close(got[0] @ got[0].T, want[0] @ want[0].T, 1e-7)
+        if np.linalg.cond(want[1]) < 1e6:  # where the level's minimiser is well defined
+            close(got[3], want[3], 1e-6)
+            assert got[4] == want[4]
+        C, u = qp._lower_rows(G, h, got[0], qdot, lb, ub, 1e-7)
+        C2, u2 = twins.lower_rows(G, h, got[0], qdot, lb, ub, 1e-7)
+        close(C, C2)
+        close(u, u2)
+
+
+# -- projection -------------------------------------------------------------------------------
+@EX
+@given(seed=seeds, k=st.integers(1, 6), n=st.integers(1, 8), damping=st.sampled_from([0.0, 0.05]),
+       feedforward=st.booleans())
+def test_project(seed, k, n, damping, feedforward):
+    rng = np.random.default_rng(seed)
+    A, b, b_ff = rng.normal(size=(k, n)), rng.normal(size=k), rng.normal(size=k)
+    Q = np.linalg.qr(rng.normal(size=(n, n)))[0][:, : max(1, n - 1)]
+    P = Q @ Q.T  # a projector, as the levels above leave it
+    qdot, qdot_ff = rng.normal(size=n), rng.normal(size=n)
+    got = projection._project(A, b, b_ff, P, qdot, qdot_ff, damping, 1e-10, feedforward)
+    want = twins.project(A, b, b_ff, P, qdot, qdot_ff, damping, 1e-10, feedforward)
+    for g, w in zip(got, want, strict=True):
+        close(g, w, 1e-6)
+
+
+# -- guard ------------------------------------------------------------------------------------
+@EX
+@given(seed=seeds, nv=st.integers(1, 8), has_a=st.booleans())
+def test_guard_bounds_and_apply(seed, nv, has_a):
+    rng = np.random.default_rng(seed)
+    q_lo, q_hi = -rng.uniform(0.5, 3, nv), rng.uniform(0.5, 3, nv)
+    q = rng.uniform(q_lo - 0.1, q_hi + 0.1)
+    prev, v, a = rng.normal(size=nv), rng.uniform(0.5, 3, nv), rng.uniform(5, 100, nv)
+    dt = float(rng.choice([1e-3, 1e-2]))
+    lo, hi = np.empty(nv), np.empty(nv)
+    guard._bounds(q, prev, q_hi, q_lo, v, a, has_a, dt, lo, hi)
+    want = twins.bounds(q, prev, q_hi, q_lo, v, a, has_a, dt)
+    close(lo, want[0])
+    close(hi, want[1])
+    cmd = rng.normal(0, 3, nv)
+    if rng.random() < 0.3:
+        cmd[0] = rng.choice([np.nan, np.inf])
+    out = np.empty(nv)
+    corr = guard._apply(q, prev, cmd, q_hi, q_lo, v, a, has_a, dt, out)
+    w_out, w_corr = twins.apply(q, prev, cmd, q_hi, q_lo, v, a, has_a, dt)
+    close(out, w_out)
+    close(corr, w_corr)
+
+
+TESTED = {
+    "segment._value", "segment._slope", "segment._minimiser", "segment._local",
+    "segment._world", "segment._pairs", "segment._points", "state._points_and_jacobians",
+    "tracking._feedback", "repulsion._field", "repulsion._adjustment", "pseudo_distance._barriers",
+    "pseudo_distance._rows", "joint_velocity_limit._velocity_box",
+    "joint_position_limit._position_box", "joint_acceleration_limit._acceleration_box",
+    "qp._combine_boxes", "qp._binding", "qp._normal_equations", "qp._finite_rows", "qp._inside",
+    "qp._lower_level", "qp._lower_rows", "projection._project", "guard._bounds", "guard._apply",
+}
+
+
+def test_every_kernel_has_a_twin():
+    import importlib
+    import pkgutil
+
+    from numba.core.registry import CPUDispatcher
+
+    import taskqp
+
+    found = set()
+    for info in pkgutil.walk_packages(taskqp.__path__, "taskqp."):
+        if info.name.startswith("taskqp.app"):
+            continue
+        mod = importlib.import_module(info.name)
+        for k, v in vars(mod).items():
+            if isinstance(v, CPUDispatcher) and v.py_func.__module__ == info.name:
+                found.add(f"{info.name.rsplit('.', 1)[-1]}.{k}")
+    assert found == TESTED, (found - TESTED, TESTED - found)

@@ -1,0 +1,243 @@
+"""Plain numpy twins of every compiled kernel: the same formula, written with numpy's array
+operations and no loops over elements where numpy has one, so that a kernel and its twin share
+nothing but the equation. tests/kernels/test_twins.py holds each kernel to its twin on random
+inputs."""
+
+from __future__ import annotations
+
+import numpy as np
+
+BIG = 1e20
+
+
+# -- geometry/segment.py ----------------------------------------------------------------------
+def value(u, h, e):
+    """S and dS/du of eq. 1 at u (3,) in the obstacle frame."""
+    s = u / h
+    S = np.sum(np.abs(s) ** (2 * e)) - 1.0
+    return S, 2 * e * np.abs(s) ** (2 * e - 1) * np.sign(s) / h
+
+
+def slope(N, U, lam, h, e):
+    """dS/dlambda and d2S/dlambda2 along N + lambda U."""
+    s, v = (N + lam * U) / h, U / h
+    e2 = 2 * e
+    return (np.sum(e2 * np.abs(s) ** (e2 - 1) * np.sign(s) * v),
+            np.sum(e2 * (e2 - 1) * np.abs(s) ** (e2 - 2) * v * v))
+
+
+def minimiser(N, U, h, e, bisection_steps, newton_steps):
+    """lambda* in [0, 1]: bisection on the slope's sign, then safeguarded Newton."""
+    if slope(N, U, 0.0, h, e)[0] >= 0:
+        return 0.0
+    if slope(N, U, 1.0, h, e)[0] <= 0:
+        return 1.0
+    lo, hi = 0.0, 1.0
+    for _ in range(bisection_steps):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if slope(N, U, mid, h, e)[0] > 0 else (mid, hi)
+    lam = 0.5 * (lo + hi)
+    for _ in range(newton_steps):
+        g1, g2 = slope(N, U, lam, h, e)
+        lo, hi = (lo, lam) if g1 > 0 else (lam, hi)
+        step = lam - g1 / g2 if g2 > 0 else -1.0
+        lam = step if lo < step < hi else 0.5 * (lo + hi)
+    return lam
+
+
+def pairs(a, b, center, rotation, H, expo, quadric, bisection_steps, newton_steps):
+    """S, lambda*, point, grad (eqs. 4-9) for every pair."""
+    L, n_obs = a.shape[0], center.shape[0]
+    S, lam = np.empty((L, n_obs)), np.empty((L, n_obs))
+    point, grad = np.empty((L, n_obs, 3)), np.empty((L, n_obs, 3))
+    for o in range(n_obs):
+        R = rotation[o]
+        N = (a - center[o]) @ R  # R^T (A - c), row-wise
+        U = (b - a) @ R
+        for li in range(L):
+            h = H[li, o]
+            if quadric[o]:
+                W = 1.0 / h**2
+                den = U[li] @ (W * U[li])
+                t = float(np.clip(-(U[li] @ (W * N[li])) / den if den > 0 else 0.0, 0.0, 1.0))
+            else:
+                t = minimiser(N[li], U[li], h, expo[o], bisection_steps, newton_steps)
+            u = N[li] + t * U[li]
+            S[li, o], g = value(u, h, np.ones(3) if quadric[o] else expo[o])
+            lam[li, o] = t
+            point[li, o] = R @ u + center[o]
+            grad[li, o] = R @ g
+    return S, lam, point, grad
+
+
+def points(x, center, rotation, h_link, expo):
+    """S (P, O), dS/dx (P, O, 3) at points x (P, 3)."""
+    u = np.einsum("pok,okj->poj", x[:, None, :] - center[None], rotation)  # R^T (x - c)
+    s = u / h_link[None]
+    e = expo[None]
+    S = np.sum(np.abs(s) ** (2 * e), axis=-1) - 1.0
+    g_local = 2 * e * np.abs(s) ** (2 * e - 1) * np.sign(s) / h_link[None]
+    return S, np.einsum("oij,poj->poi", rotation, g_local)
+
+
+# -- state.py -----------------------------------------------------------------------------------
+def points_and_jacobians(M, pj, local, J6, moves):
+    T = M[pj]  # (P, 4, 4)
+    pts = np.einsum("pij,pj->pi", T[:, :3, :3], local) + T[:, :3, 3]
+    lin, ang = J6[:3].T, J6[3:].T  # (nv, 3)
+    Jp = lin[None] + np.cross(ang[None], pts[:, None, :])  # (P, nv, 3): v + w x p
+    return pts, np.where(moves[:, None, :], np.transpose(Jp, (0, 2, 1)), 0.0)
+
+
+# -- tasks ----------------------------------------------------------------------------------
+def feedback(e, k0, k, cap):
+    ep = -e
+    fb = (k0 + k * np.abs(ep)) * ep
+    n = np.linalg.norm(fb)
+    return fb * (cap / n) if n > cap else fb
+
+
+def field(x, v, S, grad_S, centers, beta, threshold, min_S, smooth):
+    n_obs = len(S)
+    U, F = np.zeros(n_obs), np.zeros((n_obs, 3))
+    speed = np.linalg.norm(v)
+    if speed == 0:
+        return U, F
+    r = x[None] - centers
+    dist = np.linalg.norm(r, axis=1)
+    cos = r @ v / (speed * dist)
+    act = (S < threshold) & (cos < 0)
+    sc = np.maximum(S, min_S)
+    g = 1 / sc - (1 / threshold if smooth else 0.0)
+    dg = np.where(S > min_S, -1 / sc**2, 0.0)
+    mc = np.where(act, -cos, 0.0)
+    U = np.where(act, mc**beta * speed * g, 0.0)
+    grad_cos = v[None] / (speed * dist[:, None]) - cos[:, None] * r / dist[:, None] ** 2
+    F = (beta * mc[:, None] ** (beta - 1) * speed * g[:, None] * grad_cos
+         - (mc**beta * speed * dg)[:, None] * grad_S)
+    return U, np.where(act[:, None], F, 0.0)
+
+
+def adjustment(x, v, S, grad_S, centers, beta, threshold, min_S, smooth, scale, max_speed):
+    _, F = field(x, v, S, grad_S, centers, beta, threshold, min_S, smooth)
+    dx = scale * F.sum(axis=0)
+    n = np.linalg.norm(dx)
+    return dx * (max_speed / n) if n > max_speed else dx
+
+
+# -- constraints ----------------------------------------------------------------------------
+def barriers(S, lam, grad, J_a, J_b, activation, max_pairs, bound):
+    flat = np.flatnonzero(S.ravel() < activation)
+    flat = flat[np.argsort(S.ravel()[flat], kind="stable")][:max_pairs] if len(flat) > \
+        max_pairs else flat
+    li, oi = np.divmod(flat, S.shape[1])
+    t = lam[li, oi][:, None, None]
+    Jp = (1 - t) * J_a[li] + t * J_b[li]  # (k, 3, nv)
+    J = np.einsum("kc,kcn->kn", grad[li, oi], Jp)
+    keep = np.sum(J * J, axis=1) > 1e-24
+    return (S[li, oi] - bound)[keep], J[keep]
+
+
+def rows(S, lam, grad, J_a, J_b, activation, max_pairs, bound, rate):
+    h, J = barriers(S, lam, grad, J_a, J_b, activation, max_pairs, bound)
+    return -J, rate * h
+
+
+def velocity_box(v_max, scale, lb, ub):
+    return np.maximum(lb, -scale * v_max), np.minimum(ub, scale * v_max)
+
+
+def position_box(q, q_lo, q_hi, margin, rate, lb, ub):
+    return (np.maximum(lb, rate * (q_lo + margin - q)),
+            np.minimum(ub, rate * (q_hi - margin - q)))
+
+
+def acceleration_box(prev, a, dt, lb, ub):
+    return np.maximum(lb, prev - a * dt), np.minimum(ub, prev + a * dt)
+
+
+# -- controllers/qp.py ----------------------------------------------------------------------
+def combine_boxes(lbs, ubs):
+    lb = np.maximum(lbs.max(axis=0, initial=-BIG), -BIG)
+    ub = np.minimum(ubs.min(axis=0, initial=BIG), BIG)
+    return np.minimum(lb, ub), ub
+
+
+def binding(x, G, h, row_end, lbs, ubs, lb, ub, tol):
+    starts = np.concatenate([[0], row_end])[:-1].astype(int)
+    hit = G @ x >= h - tol
+    rows_ = [bool(hit[s:e].any()) for s, e in zip(starts, row_end, strict=True)]
+    boxes = np.any(((ubs == ub[None]) & (x[None] >= ub[None] - tol))
+                   | ((lbs == lb[None]) & (x[None] <= lb[None] + tol)), axis=1)
+    return np.array(rows_ + list(boxes), dtype=bool)
+
+
+def normal_equations(A, b, eps):
+    return A.T @ A + eps * np.eye(A.shape[1]), -(A.T @ b), bool(np.all(np.isfinite(A))
+                                                                  and np.all(np.isfinite(b)))
+
+
+def inside(x, G, h, lb, ub, tol):
+    return bool(np.all(G @ x - h <= tol) and np.all(lb - tol <= x) and np.all(x <= ub + tol))
+
+
+def finite_rows(M, v, lb, ub):
+    return bool(np.all(np.isfinite(M)) and np.all(np.isfinite(v)) and np.all(np.isfinite(lb))
+                and np.all(np.isfinite(ub)))
+
+
+def lower_level(A_up, A, b, qdot, G, h, lb, ub, eps, rank_tol, relax):
+    _, sv, Vt = np.linalg.svd(A_up, full_matrices=True)
+    top = max(sv[0], 1.0) if len(sv) else 1.0
+    r = int(np.sum(sv > rank_tol * top))
+    Z = Vt[r:].T
+    if Z.shape[1] == 0:
+        return Z, np.zeros((0, 0)), np.zeros(0), qdot, False
+    AZ = A @ Z
+    H = AZ.T @ AZ + eps * np.eye(Z.shape[1])
+    g = -(AZ.T @ (b - A @ qdot))
+    x = qdot + Z @ np.linalg.solve(H, -g)
+    return Z, H, g, x, inside(x, G, h, lb, ub, relax)
+
+
+def lower_rows(G, h, Z, qdot, lb, ub, relax):
+    C = np.vstack([G @ Z, Z, -Z])
+    u = np.concatenate([h - G @ qdot, ub - qdot, qdot - lb])
+    n = np.linalg.norm(C, axis=1)
+    keep = n * n > 1e-18
+    return C[keep] / n[keep, None], u[keep] / n[keep] + relax
+
+
+# -- controllers/projection.py --------------------------------------------------------------
+def project(A, b, b_ff, P, qdot, qdot_ff, damping, rcond, feedforward):
+    AP = A @ P
+    if damping == 0.0:
+        Pinv = np.linalg.pinv(AP, rcond)
+    else:
+        Pinv = AP.T @ np.linalg.inv(AP @ AP.T + damping**2 * np.eye(AP.shape[0]))
+    ref = qdot_ff if feedforward else qdot
+    return qdot + Pinv @ (b - A @ ref), qdot_ff + Pinv @ (b_ff - A @ qdot_ff), P - Pinv @ AP
+
+
+# -- guard.py -------------------------------------------------------------------------------
+def bounds(q, prev, q_hi, q_lo, v, a, has_a, dt):
+    up, down = np.maximum(q_hi - q, 0.0), np.maximum(q - q_lo, 0.0)
+    hi, lo = np.minimum(v, up / dt), np.maximum(-v, -down / dt)
+    if has_a:
+        adt = a * dt
+        hi = np.minimum(hi, np.sqrt(adt**2 + 2 * a * up) - adt)
+        lo = np.maximum(lo, adt - np.sqrt(adt**2 + 2 * a * down))
+        alo, ahi = prev - adt, prev + adt
+        l2, h2 = np.maximum(lo, alo), np.minimum(hi, ahi)
+        miss = l2 > h2
+        near = np.clip(np.where(ahi < lo, lo, hi), lo, hi)
+        lo, hi = np.where(miss, near, l2), np.where(miss, near, h2)
+    return lo, np.maximum(lo, hi)
+
+
+def apply(q, prev, qdot, q_hi, q_lo, v, a, has_a, dt):
+    lo, hi = bounds(q, prev, q_hi, q_lo, v, a, has_a, dt)
+    finite = bool(np.all(np.isfinite(qdot)))
+    x = np.where(np.isfinite(qdot), qdot, 0.0)
+    out = np.clip(x, lo, hi)
+    return out, float(np.linalg.norm(out - x)) if finite else np.inf
