@@ -51,7 +51,8 @@ def main(argv: list[str]) -> int:
     if cmd in ("run", "report"):
         return subprocess.call([str(BIN / "taskqp"), cmd, *rest], cwd=ROOT)
     if cmd == "lint":
-        checks = [["ruff", "check", "src", "tests", "benchmarks", "examples", "docs"],
+        checks = [["ruff", "check", "src", "tests", "benchmarks", "examples", "docs",
+                   "scenarios", "tasks"],
                   ["mypy"], ["lint-imports"]]
         for c in checks:
             print(f"dev.py: {' '.join(c)}", flush=True)

@@ -145,7 +145,7 @@ def scattered(sc: taskqp.Scenario, n: int, seed: int = 0) -> list:
                       0, 1)
         d_arm = np.linalg.norm(a + lam[:, None] * (b - a) - c, axis=1).min()
         if d_arm > 0.3 and np.linalg.norm(path - c, axis=1).min() > 0.3:
-            keep.append(taskqp.Sphere(f"s{len(keep)}", c, 0.03))
+            keep.append(taskqp.sphere(f"s{len(keep)}", c, 0.03))
     return keep
 
 

@@ -15,6 +15,7 @@ from taskqp.constraints import (
 )
 from taskqp.tasks import AdaptiveGain, Damping, DynamicRepulsion, Posture, Tracking
 
+D_PM = 3.0  # the shipped stacks' activation zone (tasks/qp.py)
 BASE = dict(k=400.0, k0=50.0, scale=0.05, damping=1e-3, posture="initial", posture_gain=1.0,
             bound=0.2, barrier_gain=50.0, a_max=50.0)
 VARIANTS = [
@@ -58,7 +59,7 @@ def main() -> None:
             f"{'min S':>6} {'S obst. 2':>9} {'max acc':>8} {'v ratio':>7} {'infeas./degr.':>13}")
     print(head)
     for name, change in VARIANTS:
-        m = taskqp.simulate(sc, make(BASE | change, sc.threshold)).metrics
+        m = taskqp.simulate(sc, make(BASE | change, D_PM)).metrics
         te = m["tracking_error"]
         S = [o["min_pseudo_distance"] for o in m["obstacles"]]
         print(f"{name:<32} {1e3 * te['max']:6.1f}mm {1e3 * te['rms']:4.1f}mm "

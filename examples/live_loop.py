@@ -49,8 +49,8 @@ def main() -> None:
     args = ap.parse_args()
 
     robot = taskqp.load_robot("iiwa14", link_radius=0.03)
-    world = taskqp.World([taskqp.Sphere("ball", (0.1, 0.3, 0.75), 0.03),
-                          taskqp.Sphere("post", (0.3, 0.0, 0.4), 0.03)])
+    world = taskqp.World([taskqp.sphere("ball", (0.1, 0.3, 0.75), 0.03),
+                          taskqp.sphere("post", (0.3, 0.0, 0.4), 0.03)])
     ctrl = taskqp.Controller(make_stack(), robot, world, dt=DT)
     circle = taskqp.Circle(center=(0.2, 0.3, 0.6), radius=0.1, period=3.0)
 

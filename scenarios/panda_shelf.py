@@ -4,7 +4,7 @@ that the hand and forearm pass under."""
 
 import numpy as np
 
-from taskqp import Circle, Ellipsoid, Hyperquadric, Scenario, load_robot
+from taskqp import Circle, Hyperquadric, Scenario, ellipsoid, load_robot
 
 
 def scenario() -> Scenario:
@@ -15,7 +15,7 @@ def scenario() -> Scenario:
         robot=load_robot("panda"),
         q0=[0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785],  # hand tcp at (0.307, 0, 0.487)
         obstacles=[
-            Ellipsoid("ellipsoid", center=(0.407, 0.1, 0.487), semi_axes=(0.03, 0.02, 0.04),
+            ellipsoid("ellipsoid", center=(0.407, 0.1, 0.487), semi_axes=(0.03, 0.02, 0.04),
                       rotation=rz),
             Hyperquadric("box", center=(0.5, -0.12, 0.66), semi_axes=(0.04, 0.04, 0.04),
                          exponents=(3, 3, 3)),

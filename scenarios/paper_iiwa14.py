@@ -6,7 +6,7 @@ Circle (eq. 27): centre (0.2, 0.3, 0.6), radius 0.1 m, one turn in 3 s, starting
 R_s = 0.06 m (eq. 2). d_pm = 3 read as a bound on S (S = 3 <=> 0.06 m clearance).
 """
 
-from taskqp import Circle, Scenario, Sphere, load_robot
+from taskqp import Circle, Scenario, load_robot, sphere
 
 
 def scenario() -> Scenario:
@@ -15,9 +15,9 @@ def scenario() -> Scenario:
         robot=load_robot("iiwa14", link_radius=0.03),  # r_i
         q0=[-0.1639, 0.7263, 1.2648, 2.0117, -0.8201, -2.0944, -1.4991],
         obstacles=[
-            Sphere("obstacle_1", center=(0.3, 0.0, 0.4), radius=0.03),
-            Sphere("obstacle_2", center=(0.0, 0.1, 0.6), radius=0.03),
-            Sphere("obstacle_3", center=(0.1, 0.3, 0.6), radius=0.03),  # on the circle
+            sphere("obstacle_1", center=(0.3, 0.0, 0.4), radius=0.03),
+            sphere("obstacle_2", center=(0.0, 0.1, 0.6), radius=0.03),
+            sphere("obstacle_3", center=(0.1, 0.3, 0.6), radius=0.03),  # on the circle
         ],
         reference=Circle(center=(0.2, 0.3, 0.6), radius=0.1, period=3.0, timing="smooth"),
         dt=0.001,

@@ -10,7 +10,6 @@ effector (it is, near obstacle 3), J0 N = 0 and the repulsion cannot move the en
 from taskqp import Stack
 from taskqp.tasks import AdaptiveGain, DynamicRepulsion, LinkAvoidance, Tracking
 
-
 # the warning zone: the paper's d_pm read as a bound on S (S = 3 is a 0.06 m clearance
 # between its spheres and links; docs/paper-notes.md). A controller setting, not the world's.
 D_PM = 3.0

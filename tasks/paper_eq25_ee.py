@@ -8,7 +8,6 @@ with q_dot_1 the first term (exact recursive null-space projection) and K_e of e
 from taskqp import Stack
 from taskqp.tasks import AdaptiveGain, DynamicRepulsion, LinkAvoidance, Tracking
 
-
 # the warning zone: the paper's d_pm read as a bound on S (S = 3 is a 0.06 m clearance
 # between its spheres and links; docs/paper-notes.md). A controller setting, not the world's.
 D_PM = 3.0

@@ -2,15 +2,19 @@
 
 Level 1 tracks the reference (feed-forward, error feedback, dynamic repulsion on the end
 effector) with a little joint damping; level 2 spends the remaining freedom on staying near the
-start posture. The pseudo-distance (eq. 11) and the joint position, velocity and acceleration limits are hard constraints.
+start posture. The pseudo-distance (eq. 11) and the joint position, velocity and acceleration
+limits are hard constraints.
 Why these numbers: docs/tuning.md.
 """
 
 from taskqp import Stack
-from taskqp.constraints import (JointAccelerationLimits, JointPositionLimits,
-                                JointVelocityLimits, PseudoDistance)
+from taskqp.constraints import (
+    JointAccelerationLimits,
+    JointPositionLimits,
+    JointVelocityLimits,
+    PseudoDistance,
+)
 from taskqp.tasks import AdaptiveGain, Damping, DynamicRepulsion, Posture, Tracking
-
 
 # the warning zone: the paper's d_pm read as a bound on S (S = 3 is a 0.06 m clearance
 # between its spheres and links; docs/paper-notes.md). A controller setting, not the world's.

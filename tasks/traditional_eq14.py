@@ -7,8 +7,7 @@ point closest to any obstacle away from it (eq. 23) while S is below the thresho
 """
 
 from taskqp import Stack
-from taskqp.tasks import ConstantGain, LinkAvoidance, Tracking
-
+from taskqp.tasks import LinkAvoidance, Tracking, constant_gain
 
 # the warning zone: the paper's d_pm read as a bound on S (S = 3 is a 0.06 m clearance
 # between its spheres and links; docs/paper-notes.md). A controller setting, not the world's.
@@ -20,7 +19,7 @@ def stack(scenario):
         mode="projection",
         guard=None,  # the paper ignores joint limits: reproduce it without the output guard
         levels=[
-            [Tracking(gain=ConstantGain(0.0))],  # x_dot = xd_dot
+            [Tracking(gain=constant_gain(0.0))],  # x_dot = xd_dot
             [LinkAvoidance(threshold=D_PM, v_max=0.1)],  # x0_dot, eq. 23
         ],
     )

@@ -125,11 +125,11 @@ BAD_SCENARIOS = {
     "q0_limits": ("q0=[0, 0, 0, 3.0, 0, 0, 0]", ["q0[3]", "within", "iiwa_joint_4"]),
     "dt_zero": ("dt=0.0", ["dt", "positive"]),
     "duration_inf": ("duration=float('inf')", ["duration", "positive"]),
-    "hits_arm": ("obstacles=[taskqp.Sphere('block', (0.0, 0.0, 0.2), 0.05)]",
+    "hits_arm": ("obstacles=[taskqp.sphere('block', (0.0, 0.0, 0.2), 0.05)]",
                  ["obstacle 'block'", "clear of the arm", "overlaps"]),
     "unreachable": ("reference=taskqp.Circle(center=(2.0, 0, 0.5), radius=0.1, period=3.0)",
                     ["reference", "reach"]),
-    "bad_radius": ("obstacles=[taskqp.Sphere('s', (1, 1, 1), -0.1)]", ["radius", "-0.1"]),
+    "bad_radius": ("obstacles=[taskqp.sphere('s', (1, 1, 1), -0.1)]", ["radius", "-0.1"]),
     "bad_exponent": ("obstacles=[taskqp.Hyperquadric('h', (1, 1, 1), (0.1, 0.1, 0.1), "
                      "exponents=(0.5, 1, 1))]", ["exponents", ">= 1"]),
     "bad_robot": (None, ["robot", "'kuka_fantasy'", "panda"]),

@@ -8,13 +8,13 @@ import taskqp
 from taskqp import Stack
 from taskqp.app.metrics import compute_metrics, fine_clearance, intervals
 from taskqp.app.result import Result
-from taskqp.tasks import ConstantGain, Tracking
+from taskqp.tasks import Tracking, constant_gain
 
 
 def _result(sc, qs, dt):
     T = len(qs) - 1
     return Result(
-        scenario=sc, stack=Stack(levels=[[Tracking(gain=ConstantGain(0.0))]], mode="projection",
+        scenario=sc, stack=Stack(levels=[[Tracking(gain=constant_gain(0.0))]], mode="projection",
                                  name="synthetic"),
         t=np.arange(T + 1) * dt, q=qs, qdot=np.diff(qs, axis=0) / dt,
         x_ee=np.array([sc.robot.ee_position(q) for q in qs]), x_d=np.zeros((T + 1, 3)),
@@ -31,7 +31,7 @@ def test_collision_between_two_samples_is_found(paper):
     q_b = q_a.copy()
     q_b[0] += 0.3  # turn the base: the flange sweeps an arc of ~0.13 m
     mid = robot.ee_position(0.5 * (q_a + q_b))
-    sphere = taskqp.Sphere("ball", center=mid, radius=0.01)
+    sphere = taskqp.sphere("ball", center=mid, radius=0.01)
     sc = taskqp.Scenario(name="sweep", robot=robot, q0=q_a, obstacles=[sphere],
                          reference=paper.reference, dt=0.1, duration=0.1)
     res = _result(sc, np.array([q_a, q_b]), 0.1)

@@ -4,7 +4,7 @@ In your own loop (the core; nothing of the app is imported)::
 
     import taskqp
     robot = taskqp.load_robot("iiwa14")
-    world = taskqp.World([taskqp.Sphere("ball", (0.1, 0.3, 0.6), 0.03)])
+    world = taskqp.World([taskqp.sphere("ball", (0.1, 0.3, 0.6), 0.03)])
     ctrl = taskqp.Controller(stack, robot, world, dt=0.001)
     res = ctrl.step(q, t, target=(x_d, xd_dot))      # res.qdot, res.status, res.S_min ...
 
@@ -52,12 +52,12 @@ if TYPE_CHECKING:
     from .app.simulate import simulate
 
 
-def Sphere(name: str, center: ArrayLike, radius: float) -> Hyperquadric:  # noqa: N802
+def sphere(name: str, center: ArrayLike, radius: float) -> Hyperquadric:
     """A spherical obstacle of ``radius`` [m] (eq. 2)."""
     return Hyperquadric.sphere(name, center, radius)
 
 
-def Ellipsoid(name: str, center: ArrayLike, semi_axes: ArrayLike,  # noqa: N802
+def ellipsoid(name: str, center: ArrayLike, semi_axes: ArrayLike,
               **kw: Any) -> Hyperquadric:
     """An ellipsoidal obstacle (eq. 1 with m = n = p = 1)."""
     return Hyperquadric(name, np.asarray(center, dtype=float), np.asarray(semi_axes, dtype=float),
@@ -88,7 +88,7 @@ __all__ = [
     "ConfigError",
     "Controller",
     "CycleState",
-    "Ellipsoid",
+    "ellipsoid",
     "FrameNotFound",
     "Hyperquadric",
     "OutputError",
@@ -98,7 +98,7 @@ __all__ = [
     "RobotNotFound",
     "Scenario",
     "SolverNotFound",
-    "Sphere",
+    "sphere",
     "Stack",
     "StepResult",
     "TaskqpError",

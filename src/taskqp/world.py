@@ -52,7 +52,7 @@ class World:
         obstacles = list(obstacles)
         for i, o in enumerate(obstacles):
             if not isinstance(o, Hyperquadric):
-                raise ConfigError(f"obstacles[{i}]", o, "a taskqp obstacle (Sphere, Ellipsoid, "
+                raise ConfigError(f"obstacles[{i}]", o, "a taskqp obstacle (sphere, ellipsoid, "
                                   "Hyperquadric)")
         names = [o.name for o in obstacles]
         if len(set(names)) != len(names):

@@ -6,7 +6,7 @@ import numpy as np
 
 from taskqp import load_stack
 from taskqp.controllers import ProjectionController
-from taskqp.tasks import ConstantGain, LinkAvoidance, Tracking
+from taskqp.tasks import LinkAvoidance, Tracking, constant_gain
 
 from ..conftest import state_at, well_conditioned_states
 
@@ -17,7 +17,7 @@ def _frame_near_obstacle(paper, t=1.3):
 
 def test_two_levels_equal_eq14(paper):
     f = _frame_near_obstacle(paper)
-    track = Tracking(gain=ConstantGain(0.0))
+    track = Tracking(gain=constant_gain(0.0))
     avoid = LinkAvoidance(threshold=1e6, v_max=0.1)
     ctrl = ProjectionController([[track], [avoid]], damping=0.0)
     qdot = ctrl.solve(f).qdot

@@ -8,7 +8,7 @@ import pytest
 from taskqp.constraints import JointVelocityLimits, PseudoDistance
 from taskqp.controllers import ProjectionController, QPController, make_backend
 from taskqp.controllers.backends import SolverFailure
-from taskqp.tasks import ConstantGain, Damping, LinkAvoidance, Posture, Tracking
+from taskqp.tasks import Damping, LinkAvoidance, Posture, Tracking, constant_gain
 
 from ..conftest import state_at, well_conditioned_states
 
@@ -21,7 +21,7 @@ def _frames(paper, n=6):
 
 @pytest.mark.parametrize("solver", SOLVERS)
 def test_two_level_qp_equals_projection_without_active_inequalities(paper, solver):
-    levels = [[Tracking(gain=ConstantGain(0.5))], [LinkAvoidance(threshold=1e6, v_max=0.1)]]
+    levels = [[Tracking(gain=constant_gain(0.5))], [LinkAvoidance(threshold=1e6, v_max=0.1)]]
     proj = ProjectionController(levels, damping=0.0)
     qp = QPController(levels, [JointVelocityLimits()], make_backend(solver, 1e-10))
     checked = 0
@@ -38,7 +38,7 @@ def test_two_level_qp_equals_projection_without_active_inequalities(paper, solve
 
 def test_lower_level_never_degrades_upper_level(paper):
     """Strict priorities: the posture level changes q_dot but not the tracking residual."""
-    track = Tracking(gain=ConstantGain(5.0))
+    track = Tracking(gain=constant_gain(5.0))
     cons = [PseudoDistance(activation=1e6, bound=-0.5), JointVelocityLimits(scale=0.2)]
     one = QPController([[track]], cons, make_backend("proxqp"))
     two = QPController([[track], [Posture(target="center", gain=5.0)]], cons,
@@ -52,7 +52,7 @@ def test_lower_level_never_degrades_upper_level(paper):
 
 
 def test_constraints_hold(paper):
-    track = Tracking(gain=ConstantGain(5.0))
+    track = Tracking(gain=constant_gain(5.0))
     cons = [PseudoDistance(activation=1e6, bound=0.2), JointVelocityLimits(scale=0.3)]
     qp = QPController([[track, Damping(weight=1e-6)]], cons, make_backend("proxqp"))
     for f in _frames(paper):
@@ -75,7 +75,7 @@ def test_unknown_solver_names_available_ones():
 def test_infeasible_level_is_softened_not_raised(paper):
     """A pseudo-distance bound no motion can reach at once: the controller softens the rows
     (rung 1), returns a finite command inside the box, and says so."""
-    track = Tracking(gain=ConstantGain(5.0))
+    track = Tracking(gain=constant_gain(5.0))
     cons = [PseudoDistance(activation=1e6, bound=50.0, gain=1000.0),
             JointVelocityLimits(scale=0.05)]
     qp = QPController([[track], [Posture()]], cons, make_backend("proxqp"))

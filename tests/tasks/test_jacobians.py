@@ -17,13 +17,13 @@ from hypothesis import strategies as st
 import taskqp
 from taskqp.tasks import (
     AdaptiveGain,
-    ConstantGain,
     Damping,
     DynamicRepulsion,
     LinkAvoidance,
     Posture,
     Task,
     Tracking,
+    constant_gain,
 )
 
 from ..conftest import state_at
@@ -58,7 +58,7 @@ class PlainTask(Task):
 
 CASES = {
     "Tracking": lambda: Tracking(gain=AdaptiveGain(k=(400, 400, 400), k0=(50, 50, 50))),
-    "Tracking+repulsion": lambda: Tracking(gain=ConstantGain(5.0),
+    "Tracking+repulsion": lambda: Tracking(gain=constant_gain(5.0),
                                            repulsion=DynamicRepulsion(threshold=1e3)),
     "Posture(center)": lambda: Posture(target="center"),
     "Posture(initial)": lambda: Posture(target="initial"),

@@ -2,7 +2,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from taskqp.tasks import AdaptiveGain, ConstantGain, Tracking
+from taskqp.tasks import AdaptiveGain, Tracking, constant_gain
 
 
 def test_adaptive_gain_eq26_and_eq28():
@@ -12,11 +12,11 @@ def test_adaptive_gain_eq26_and_eq28():
                                               200 * 0.03 * 0.03])  # eq. 26
     g28 = AdaptiveGain()  # eq. 28: diag(400|e_x|, 400|e_y|, 1)
     assert np.allclose(g28.diagonal(e), [4.0, 8.0, 1.0])
-    assert np.allclose(ConstantGain(5.0).diagonal(e), 5.0)
+    assert np.allclose(constant_gain(5.0).diagonal(e), 5.0)
 
 
 def test_tracking_rows_are_ee_jacobian_and_eq22_command(state):
-    task = Tracking(gain=ConstantGain(10.0))
+    task = Tracking(gain=constant_gain(10.0))
     state.set_target(state.x_ee + np.array([0.01, 0.0, 0.0]), np.array([0.0, 0.1, 0.0]))
     term = task.compute(state)
     assert np.array_equal(term.A, state.J_ee)
@@ -26,7 +26,7 @@ def test_tracking_rows_are_ee_jacobian_and_eq22_command(state):
 
 
 def test_feedback_cap(state):
-    t = Tracking(gain=ConstantGain(100.0), max_feedback=0.5)
+    t = Tracking(gain=constant_gain(100.0), max_feedback=0.5)
     state.set_target(state.x_ee + np.array([1.0, 0, 0]), np.zeros(3))
     assert np.isclose(np.linalg.norm(t.compute(state).b), 0.5)
     assert np.isclose(np.linalg.norm(t.nominal(state)), 0.5)

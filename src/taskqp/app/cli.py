@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import math
-import os
 import signal
 import sys
 from collections.abc import Sequence
@@ -20,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError, TaskqpError
-from .files import write_json
+from .files import atomic, commit, temporary, write_json
 
 DEFAULT_SCENARIO = "paper_iiwa14"
 DEFAULT_TASKS = "qp"
@@ -152,7 +151,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     rrd = out / "recording.rrd"
     rec = None
-    tmp_rrd = out / ".recording.rrd.tmp"
+    tmp_rrd = temporary(rrd)
     if not args.no_recording or args.view:
         rec = Recorder(None if args.no_recording else tmp_rrd, sc.name, st.name, live=args.view)
     print(f"taskqp: running {sc.name} with {st.name} ({sc.steps} cycles)", file=sys.stderr)
@@ -164,7 +163,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     if rec is not None:
         rec.close()
         if not args.no_recording:
-            os.replace(tmp_rrd, rrd)
+            commit(tmp_rrd, rrd)
     write_json(out / "metrics.json", res.metrics)
     print(summary(res.metrics))
     wrote = [str(out / "metrics.json")] + ([] if args.no_recording else [str(rrd)])
@@ -323,9 +322,8 @@ def _one_scene(spec, out: Path) -> int:
     res = simulate(sc, st, progress=sys.stderr.isatty())
     out.mkdir(parents=True, exist_ok=True)
     rrd = out / f"scene_{spec.index}.rrd"
-    tmp = out / f".scene_{spec.index}.rrd.tmp"
-    record(res, tmp)
-    os.replace(tmp, rrd)  # like `run`: a reader never sees half a recording
+    with atomic(rrd) as tmp:  # like `run`: a reader never sees half a recording
+        record(res, tmp)
     write_json(out / f"scene_{spec.index}.json", res.metrics)
     print(summary(res.metrics))
     print(f"  wrote            {out / f'scene_{spec.index}.json'}, {rrd}")

@@ -112,8 +112,9 @@ def load_scenario(name: str | Path = "paper_iiwa14", **overrides: Any) -> Scenar
     return sc
 
 
-def load_stack(name: str | Path, scenario: Scenario, **overrides: Any) -> Stack:
-    """Load a task-stack file and build its stack for ``scenario``."""
+def load_stack(name: str | Path, scenario: Scenario | None = None, **overrides: Any) -> Stack:
+    """Load a task-stack file and build its stack for ``scenario`` (None for a stack file that
+    does not read it, as the shipped ones do not)."""
     path = resolve("tasks", name)
     st = _call(_import(path, "tasks"), "stack", "tasks", path, scenario)
     if not isinstance(st, Stack):

@@ -1,24 +1,52 @@
-"""Writing outputs: atomically (a temporary name, then a rename), JSON without NaN."""
+"""Writing outputs: every file the app writes (JSON, markdown, figures, recordings) goes to a
+temporary sibling first and is renamed into place when complete, so that a reader never sees
+half a file; JSON without NaN."""
 
 from __future__ import annotations
 
 import json
 import math
 import os
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 
-def write_text(path: str | Path, text: str) -> Path:
-    """Write ``text`` to ``path`` so that a reader never sees half a file."""
+def temporary(path: str | Path) -> Path:
+    """The hidden sibling of ``path`` to write to first (same suffix, for tools that read the
+    format from it); its folder is made."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
+    return path.with_name(f".{path.stem}.tmp{path.suffix}")
+
+
+def commit(tmp: str | Path, path: str | Path) -> Path:
+    """Move the finished ``tmp`` onto ``path`` (one rename)."""
     os.replace(tmp, path)
-    return path
+    return Path(path)
+
+
+@contextmanager
+def atomic(path: str | Path) -> Iterator[Path]:
+    """``with atomic(p) as tmp:`` write to tmp; p appears whole when the block ends, and not
+    at all if it raises."""
+    tmp = temporary(path)
+    try:
+        yield tmp
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    commit(tmp, path)
+
+
+def write_text(path: str | Path, text: str) -> Path:
+    """Write ``text`` to ``path`` so that a reader never sees half a file."""
+    with atomic(path) as tmp:
+        tmp.write_text(text)
+    return Path(path)
 
 
 def json_safe(value: Any) -> Any:

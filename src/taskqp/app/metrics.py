@@ -138,6 +138,7 @@ def compute_metrics(res: Result, resolution: float = RESOLUTION) -> dict[str, An
         },
         "solve_time_us": {"median": float(np.median(st)), "p99": float(np.percentile(st, 99))},
         "infeasible_cycles": int(np.sum(~res.ok)),
+        "active_cycles": {name: int(np.sum(v)) for name, v in res.active.items()},
         "degraded_cycles": int(np.sum(res.degraded)),
         "guard": None if stack.guard is None else {
             "corrected_cycles": int(np.sum(res.guard_correction > stack.guard.tolerance)),

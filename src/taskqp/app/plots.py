@@ -11,6 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .files import atomic  # noqa: E402
 from .result import Result  # noqa: E402
 
 
@@ -50,10 +51,7 @@ def compare_figure(results: Sequence[Result], path: str | Path) -> Path:
     ax_e.legend(fontsize=8)
     for ax in (ax_s, ax_e):
         ax.grid(alpha=0.3)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp.png")
-    fig.savefig(tmp, dpi=110)
+    with atomic(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
-    tmp.replace(path)
-    return path
+    return Path(path)

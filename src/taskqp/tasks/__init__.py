@@ -4,11 +4,11 @@ from .base import Task, TaskTerm
 from .link_avoidance import LinkAvoidance
 from .posture import Damping, Posture
 from .repulsion import DynamicRepulsion
-from .tracking import AdaptiveGain, ConstantGain, Tracking
+from .tracking import AdaptiveGain, Tracking, constant_gain
 
 __all__ = [
     "AdaptiveGain",
-    "ConstantGain",
+    "constant_gain",
     "Damping",
     "DynamicRepulsion",
     "LinkAvoidance",

@@ -47,7 +47,7 @@ class AdaptiveGain:
         return self.k0 + self.k * np.abs(e)  # eq. 26
 
 
-def ConstantGain(k: float | ArrayLike) -> AdaptiveGain:
+def constant_gain(k: float | ArrayLike) -> AdaptiveGain:
     """K_e = diag(k) [1/s]: the constant gain of classical closed-loop inverse kinematics."""
     return AdaptiveGain(k=np.zeros(3), k0=np.asarray(k, dtype=float))
 
@@ -71,7 +71,7 @@ class Tracking(Task):
         weight: weight inside its priority level.
     """
 
-    gain: AdaptiveGain = field(default_factory=lambda: ConstantGain(50.0))
+    gain: AdaptiveGain = field(default_factory=lambda: constant_gain(50.0))
     repulsion: DynamicRepulsion | None = None
     max_feedback: float | None = None
     weight: float = 1.0
