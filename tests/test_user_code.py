@@ -151,3 +151,10 @@ def test_a_constraint_with_nan_rows_brakes_and_a_solver_bug_raises(paper):
     ctrl = taskqp.Controller(st, paper.robot, taskqp.World(paper.obstacles), paper.dt)
     res = ctrl.step(paper.q0, 0.1, paper.reference)
     assert res.status == "braked" and np.all(np.isfinite(res.qdot))
+
+
+@pytest.mark.parametrize("q", [0.5, [0.1] * 6, "home", [[0.1] * 7]])
+def test_a_measured_q_of_the_wrong_shape_is_one_line(paper, q):
+    ctrl = taskqp.Controller(taskqp.load_stack("qp"), paper.robot, taskqp.World(), paper.dt)
+    with pytest.raises(taskqp.ConfigError, match=r"^q = .*expected 7 numbers \[rad\]"):
+        ctrl.step(q, 0.0)

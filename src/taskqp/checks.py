@@ -1,8 +1,11 @@
-"""The boundary between user code and the kernels: what a task or constraint returns is
-checked here once (shape, dtype, memory order) and converted or rejected, so that a kernel only
-ever sees C-ordered float64 arrays of the shapes it was compiled for. Finiteness is not checked
-here: a NaN from a task is a numerical failure that the controller's ladder handles, not a
-programming error."""
+"""The boundary between user input and the kernels, in one place.
+
+:func:`numbers` checks what a user configures (a position, a rotation, gains: finite numbers
+of a shape) and raises :class:`ConfigError`. :func:`matrix` and :func:`vector` check what a
+task or constraint returns each cycle (shape, dtype, memory order) and convert it or raise
+:class:`OutputError`, so that a kernel only ever sees C-ordered float64 arrays of the shapes it
+was compiled for; finiteness is not checked there: a NaN from a task is a numerical failure
+that the controller's ladder handles, not a programming error."""
 
 from __future__ import annotations
 
@@ -11,9 +14,30 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import OutputError
+from .errors import ConfigError, OutputError
 
 _F64 = np.dtype(np.float64)
+
+
+def numbers(field: str, value: Any, shape: tuple[int, ...], unit: str = "") -> NDArray[np.float64]:
+    """``value`` as a float array of ``shape`` with finite entries, or :class:`ConfigError`
+    naming ``field``."""
+    if not shape:
+        what = "a number"
+    elif len(shape) == 1:
+        what = f"{shape[0]} numbers"
+    else:
+        what = f"numbers of shape {shape}"
+    what = f"{what} [{unit}]" if unit else what
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError(field, value, what) from None
+    if arr.shape != shape:
+        raise ConfigError(field, value, what)
+    if not np.all(np.isfinite(arr)):
+        raise ConfigError(field, value, f"finite {what}")
+    return arr
 
 
 def _fast(a: Any, ndim: int) -> bool:

@@ -17,12 +17,12 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .checks import numbers
 from .controllers.base import LevelStatus
 from .errors import ConfigError
 from .robot import RobotModel
@@ -38,8 +38,7 @@ if TYPE_CHECKING:
 Target = ArrayLike | tuple[ArrayLike, ArrayLike] | Callable[[float], Any] | None
 
 
-@dataclass(slots=True)
-class StepResult:
+class StepResult(NamedTuple):
     """Everything one cycle produced.
 
     Attributes:
@@ -156,18 +155,14 @@ class Controller:
                 ``"measured"`` repulsion reads them); else the previous command stands in.
         """
         t0 = time.perf_counter()
-        robot = self.robot
-        try:
-            self._q[:] = q
-        except (TypeError, ValueError):
-            raise ConfigError("q", q, f"{robot.nq} joint positions [rad] for "
-                              f"{robot.name!r}") from None
+        if type(q) is not np.ndarray or q.shape != self._q.shape:  # (a NaN takes the ladder)
+            q = numbers("q", q, self._q.shape, "rad")
+        self._q[:] = q
         qd = None
         if qdot is not None:
-            try:
-                self._qd[:] = qdot
-            except (TypeError, ValueError):
-                raise ConfigError("qdot", qdot, f"{robot.nv} joint velocities [rad/s]") from None
+            if type(qdot) is not np.ndarray or qdot.shape != self._qd.shape:
+                qdot = numbers("qdot", qdot, self._qd.shape, "rad/s")
+            self._qd[:] = qdot
             qd = self._qd
         if self._q_start is None:
             self._q_start = self._q.copy()
@@ -180,7 +175,7 @@ class Controller:
         out, corr = sol.qdot, 0.0
         if self.guard is not None:
             out, corr = self.guard.apply(state, out)
-        S_min = state.pairs.S.min(axis=0) if state.n_obstacles else self._no_S
+        S_min = state.pairs.S_min if state.n_obstacles else self._no_S
         rep = None
         for f in self._fields:
             rep = state.memoized(f)

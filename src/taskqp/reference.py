@@ -12,6 +12,7 @@ from typing import Literal, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .checks import numbers
 from .errors import ConfigError
 
 Timing = Literal["smooth", "constant"]
@@ -62,9 +63,7 @@ class Circle:
     theta0: float = 0.0
 
     def __post_init__(self) -> None:
-        c = np.asarray(self.center, dtype=float)
-        if c.shape != (3,) or not np.all(np.isfinite(c)):
-            raise ConfigError("reference.center", self.center, "3 finite numbers [m]")
+        c = numbers("reference.center", self.center, (3,), "m")
         object.__setattr__(self, "center", c)
         if not (math.isfinite(self.radius) and self.radius > 0):
             raise ConfigError("reference.radius", self.radius, "a positive radius [m]")

@@ -226,7 +226,7 @@ class CycleState:
         if self._pairs is None:
             p = self.field.evaluate(self.a, self.b)
             if self.read_only:
-                _freeze(p.S, p.lam, p.point, p.grad)
+                _freeze(p.S, p.lam, p.point, p.grad, p.S_min)
             self._pairs = p
         return self._pairs
 

@@ -15,22 +15,13 @@ from collections.abc import Iterator, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .checks import numbers
 from .errors import ConfigError
 from .geometry.hyperquadric import Hyperquadric
 
 
-def _vector(field: str, value: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.float64]:
-    try:
-        v = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ConfigError(field, value, f"numbers of shape {shape}") from None
-    if v.shape != shape or not np.all(np.isfinite(v)):
-        raise ConfigError(field, value, f"finite numbers of shape {shape}")
-    return v
-
-
 def _rotation(field: str, value: ArrayLike) -> NDArray[np.float64]:
-    R = _vector(field, value, (3, 3))
+    R = numbers(field, value, (3, 3))
     if not np.allclose(R @ R.T, np.eye(3), atol=1e-9) or np.linalg.det(R) < 0:
         raise ConfigError(field, value, "a 3x3 rotation matrix")
     return R
@@ -115,12 +106,12 @@ class World:
         ``linear`` (3,) [m/s] and ``angular`` (3,) [rad/s] set its twist (kept as they are
         when not given). Written in place: nothing is rebuilt."""
         i = self.index(name)
-        p = _vector(f"obstacle {name!r}.position", position, (3,))
+        p = numbers(f"obstacle {name!r}.position", position, (3,))
         R = None if rotation is None else _rotation(f"obstacle {name!r}.rotation", rotation)
         if linear is not None:
-            self.linear[i] = _vector(f"obstacle {name!r}.linear", linear, (3,))
+            self.linear[i] = numbers(f"obstacle {name!r}.linear", linear, (3,))
         if angular is not None:
-            self.angular[i] = _vector(f"obstacle {name!r}.angular", angular, (3,))
+            self.angular[i] = numbers(f"obstacle {name!r}.angular", angular, (3,))
         self._write(i, p, R)
 
     def _write(self, i: int, p: NDArray[np.float64], R: NDArray[np.float64] | None) -> None:

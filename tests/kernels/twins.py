@@ -67,7 +67,7 @@ def pairs(a, b, center, rotation, H, expo, quadric, bisection_steps, newton_step
             lam[li, o] = t
             point[li, o] = R @ u + center[o]
             grad[li, o] = R @ g
-    return S, lam, point, grad
+    return S, lam, point, grad, S.min(axis=0, initial=np.inf)
 
 
 def points(x, center, rotation, h_link, expo):

@@ -81,7 +81,7 @@ def simulate(
     last.begin(res.q[T], T * dt, res.qdot[T - 1] if T else np.zeros(robot.nv), res.q[0])
     x_d, _ = scenario.reference(T * dt)
     res.x_ee[T], res.x_d[T] = last.x_ee, x_d
-    res.S_min[T] = last.pairs.S.min(axis=0) if n_obs else ()
+    res.S_min[T] = last.pairs.S_min if n_obs else ()
     if on_chunk is not None and res.sent < T:
         on_chunk(res, res.sent, T)
     bar.close(T)

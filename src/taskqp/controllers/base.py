@@ -8,8 +8,7 @@ fared. :class:`~taskqp.controllers.projection.ProjectionController` and
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal, Protocol
+from typing import TYPE_CHECKING, Literal, NamedTuple, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -29,8 +28,7 @@ SEVERITY: dict[str, int] = {"braked": 4, "softened": 3, "degraded": 2, "solved":
                             "skipped": 0}
 
 
-@dataclass(frozen=True, slots=True)
-class Solution:
+class Solution(NamedTuple):
     """A mode's answer for one cycle.
 
     Attributes:

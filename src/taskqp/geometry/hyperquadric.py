@@ -16,18 +16,14 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..checks import numbers
 from ..errors import ConfigError
 
 Inflation = Literal["scaled", "axes"]
 
 
 def _vec3(name: str, value: ArrayLike) -> NDArray[np.float64]:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != (3,):
-        raise ConfigError(name, value, "3 numbers")
-    if not np.all(np.isfinite(arr)):
-        raise ConfigError(name, value, "finite numbers")
-    return arr
+    return numbers(name, value, (3,))
 
 
 @dataclass(frozen=True)

@@ -48,12 +48,14 @@ class PairState:
         lam: (L, O) position lambda* of the minimiser along each segment, in [0, 1] (eq. 8).
         point: (L, O, 3) the minimising point q_c in the world frame [m].
         grad: (L, O, 3) dS/dx at that point [1/m].
+        S_min: (O,) the minimum over links of S (eq. 9).
     """
 
     S: NDArray[np.float64]
     lam: NDArray[np.float64]
     point: NDArray[np.float64]
     grad: NDArray[np.float64]
+    S_min: NDArray[np.float64]
 
 
 class PairField:
@@ -91,11 +93,11 @@ class PairField:
     def evaluate(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> PairState:
         """All L x O pairs for segments a (L, 3) -> b (L, 3) [m], at the world's poses."""
         w = self.world
-        S, lam, point, grad = _pairs(np.ascontiguousarray(a, dtype=np.float64),
-                                     np.ascontiguousarray(b, dtype=np.float64), w.center,
-                                     w.rotation, w.aligned, self.H, self.W, self.expo,
-                                     self.quadric, BISECTION_STEPS, NEWTON_STEPS)
-        return PairState(S=S, lam=lam, point=point, grad=grad)
+        S, lam, point, grad, S_min = _pairs(
+            np.ascontiguousarray(a, dtype=np.float64), np.ascontiguousarray(b, dtype=np.float64),
+            w.center, w.rotation, w.aligned, self.H, self.W, self.expo, self.quadric,
+            BISECTION_STEPS, NEWTON_STEPS)
+        return PairState(S, lam, point, grad, S_min)
 
     def at_points(
         self, x: NDArray[np.float64], link: int
@@ -185,8 +187,9 @@ def _world(R, x, y, z):
 @kernel
 def _pairs(a, b, center, rotation, aligned, H, W, expo, quadric, bisection_steps, newton_steps
            ):
-    """S (L, O), lambda* (L, O), closest point (L, O, 3) and dS/dx there (L, O, 3).
-    W (L, O, 3) = 1 / H^2; aligned (O,): the obstacle's frame is the world's."""
+    """S (L, O), lambda* (L, O), closest point (L, O, 3), dS/dx there (L, O, 3) and the
+    minimum over links (O,). W (L, O, 3) = 1 / H^2; aligned (O,): the obstacle's frame is the
+    world's."""
     L, n_obs = a.shape[0], center.shape[0]
     S = np.empty((L, n_obs))
     lam = np.empty((L, n_obs))
@@ -229,7 +232,13 @@ def _pairs(a, b, center, rotation, aligned, H, W, expo, quadric, bisection_steps
                 g0, g1, g2 = _world(R, g0, g1, g2)
             point[li, o, 0], point[li, o, 1], point[li, o, 2] = u0 + c0, u1 + c1, u2 + c2
             grad[li, o, 0], grad[li, o, 1], grad[li, o, 2] = g0, g1, g2
-    return S, lam, point, grad
+    S_min = np.empty(n_obs)
+    for o in range(n_obs):
+        m = np.inf
+        for li in range(L):
+            m = min(m, S[li, o])
+        S_min[o] = m
+    return S, lam, point, grad, S_min
 
 
 @kernel

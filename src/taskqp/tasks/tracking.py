@@ -19,7 +19,11 @@ if TYPE_CHECKING:
 
 
 def _gain3(name: str, value: ArrayLike) -> NDArray[np.float64]:
-    k = np.broadcast_to(np.asarray(value, dtype=float), (3,)).copy()
+    try:
+        k = np.broadcast_to(np.asarray(value, dtype=float), (3,)).copy()
+    except (TypeError, ValueError):
+        raise ConfigError(name, value, "non-negative finite gains (one or three numbers)") \
+            from None
     if not np.all(np.isfinite(k)) or np.any(k < 0):
         raise ConfigError(name, value, "non-negative finite gains (one or three numbers)")
     return k
