@@ -25,7 +25,7 @@ import taskqp
 from taskqp.app.recording import Recorder
 
 from . import pink_case
-from .timing import run_instrumented, stats_us
+from .timing import run_instrumented, run_plain, stats_us
 
 STACKS = [("traditional_eq14", None), ("paper_eq25", None), ("paper_eq25_ee", None),
           ("qp", "daqp"), ("qp", "proxqp"), ("qp", "qpsolvers:daqp"), ("qp", "osqp")]
@@ -37,23 +37,28 @@ def log(msg: str) -> None:
 
 def case_stacks(sc: taskqp.Scenario, reps: int) -> list[dict]:
     """Every stack, repetitions interleaved (stack A, B, ..., then A, B, ... again), so that
-    the machine's drift spreads over all stacks alike."""
+    the machine's drift spreads over all stacks alike. The cycle is the plain loop's (what a
+    user's loop gets); the stages come from an instrumented run of the same stack, whose clocks
+    add their own few microseconds (its total is the ``instrumented_us`` column)."""
     keys = ("kinematics", "distances", "assembly", "solve")
-    parts = {(n, s): {k: [] for k in keys} for n, s in STACKS}
+    parts = {(n, s): {k: [] for k in (*keys, "plain")} for n, s in STACKS}
     for n, s in STACKS:  # warm-up, discarded
         run_instrumented(sc, taskqp.load_stack(n, sc, solver=s))
+        run_plain(sc, taskqp.load_stack(n, sc, solver=s))
     for _ in range(reps):
         for n, s in STACKS:
             b = run_instrumented(sc, taskqp.load_stack(n, sc, solver=s))
             for k in keys:
                 parts[(n, s)][k].append(getattr(b, k))
+            parts[(n, s)]["plain"].append(run_plain(sc, taskqp.load_stack(n, sc, solver=s)))
     rows = []
     for (name, solver), p in parts.items():
         cat = {k: np.concatenate(v) for k, v in p.items()}
-        total = sum(cat.values())
+        total = sum(cat[k] for k in keys)
         label = name if solver is None else f"{name} ({solver})"
-        rows.append({"stack": label, "cycle_us": stats_us(total),
-                     **{f"{k}_us": stats_us(v) for k, v in cat.items()}})
+        rows.append({"stack": label, "cycle_us": stats_us(cat["plain"]),
+                     "instrumented_us": stats_us(total),
+                     **{f"{k}_us": stats_us(cat[k]) for k in keys}})
         log(f"  {label}: median {rows[-1]['cycle_us']['median']:.1f} us")
     return rows
 
@@ -273,13 +278,14 @@ def markdown(res: dict) -> str:
            f"{res['repetitions']} repetition(s) of {res['steps']} cycles per case.", ""]
     fl = res["floor"]["cycle_us"]["median"]
     fd = res["floor"]["daqp_cycle_us"]["median"]
-    out += ["| stack | cycle median [us] | p99 [us] | p99/median | kinematics | distances "
-            "| assembly | solve | x floor | x DAQP floor |",
-            "|---|---|---|---|---|---|---|---|---|---|"]
+    out += ["| stack | cycle median [us] | p99 [us] | p99/median | instrumented | kinematics "
+            "| distances | assembly | solve | x floor | x DAQP floor |",
+            "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in res["stacks"]:
         c = r["cycle_us"]
         out.append(f"| {r['stack']} | {c['median']:.1f} | {c['p99']:.1f} | "
-                   f"{c['p99'] / c['median']:.2f} | {r['kinematics_us']['median']:.1f} | "
+                   f"{c['p99'] / c['median']:.2f} | {r['instrumented_us']['median']:.1f} | "
+                   f"{r['kinematics_us']['median']:.1f} | "
                    f"{r['distances_us']['median']:.1f} | {r['assembly_us']['median']:.1f} | "
                    f"{r['solve_us']['median']:.1f} | {c['median'] / fl:.1f} | "
                    f"{c['median'] / fd:.1f} |")

@@ -24,7 +24,7 @@ import pinocchio as pin
 
 import taskqp
 
-from .timing import run_instrumented, stats_us
+from .timing import run_plain, stats_us
 
 
 def available() -> bool:
@@ -133,7 +133,7 @@ def _case_pink(sc: taskqp.Scenario, reps: int, version: str) -> dict[str, Any]:
         for s in solvers:
             pk[s].append(run_pink(sc, True, s))
         pk0.append(run_pink(sc, False))
-        tq.append(run_instrumented(sc, taskqp.load_stack("qp", sc)).total)
+        tq.append(run_plain(sc, taskqp.load_stack("qp", sc)))
 
     def merged(rs: list[dict[str, Any]]) -> float:
         return float(np.median([r["cycle_us"]["median"] for r in rs]))

@@ -164,5 +164,19 @@ def run_instrumented(sc: taskqp.Scenario, stack: taskqp.Stack, keep_states: bool
     return Breakdown(kin, dis, asm, sol, states)
 
 
+def run_plain(sc: taskqp.Scenario, stack: taskqp.Stack) -> NDArray[np.float64]:
+    """The user's loop with nothing added: ``Controller.step`` then integrate; (T,) step times
+    [s] as each StepResult reports them."""
+    T, dt = sc.steps, sc.dt
+    ctrl = taskqp.Controller(stack, sc.robot, taskqp.World(sc.obstacles), dt)
+    q, model, ref = sc.q0.copy(), sc.robot.model, sc.reference
+    out = np.zeros(T)
+    for k in range(T):
+        res = ctrl.step(q, k * dt, ref)
+        out[k] = res.time
+        q = pin.integrate(model, q, res.qdot * dt)
+    return out
+
+
 def stats_us(x: NDArray[np.float64]) -> dict[str, float]:
     return {"median": float(np.median(x) * 1e6), "p99": float(np.percentile(x, 99) * 1e6)}

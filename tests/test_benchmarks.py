@@ -30,3 +30,17 @@ def test_quick_benchmark_writes_every_case(tmp_path):
     assert res["recording"]["with_s"] > 0 and res["recording"]["without_s"] > 0
     assert "| qp (daqp) |" in (tmp_path / "bench.md").read_text()
     assert not list(tmp_path.glob("*.rrd"))  # the recordings it made are cleaned up
+
+
+def test_against_runs_another_commit_beside_this_tree(tmp_path):
+    """benchmarks.against: a worktree of HEAD and this tree, quick runs, one table. (Compared
+    with itself here, so that the test needs no particular history.)"""
+    r = subprocess.run([sys.executable, "-m", "benchmarks.against", "HEAD", "--rounds", "1",
+                        "--quick", "--out", str(tmp_path)], cwd=ROOT, capture_output=True,
+                       text=True, timeout=900, check=False)
+    assert r.returncode == 0, r.stderr[-2000:]
+    table = (tmp_path / "against.md").read_text()
+    assert "| qp (daqp) |" in table and "this / HEAD" in table
+    listed = subprocess.run(["git", "worktree", "list"], cwd=ROOT, capture_output=True,
+                            text=True, check=True).stdout
+    assert str(tmp_path) not in listed and "/rev" not in listed  # the worktree is gone

@@ -113,6 +113,8 @@ class Controller:
         self._q = np.zeros(robot.nq)
         self._qd = np.zeros(robot.nv)
         self._no_S = np.zeros(0)
+        self._no_rep = np.zeros(3)
+        self._no_rep.flags.writeable = False  # shared by every result without a field
         self.reset()
 
     def reset(self) -> None:
@@ -183,7 +185,5 @@ class Controller:
                 break
         self._prev[:] = out  # the controller's own copy: the caller may keep or change out
         t2 = time.perf_counter()
-        return StepResult(qdot=out, status=sol.status, levels=sol.levels, active=sol.active,
-                          S_min=S_min, x_ee=state.x_ee, x_d=x_d,
-                          repulsion=np.zeros(3) if rep is None else rep,
-                          guard_correction=corr, time=t2 - t0, solve_time=t2 - t1)
+        return StepResult(out, sol.status, sol.levels, sol.active, S_min, state.x_ee, x_d,
+                          self._no_rep if rep is None else rep, corr, t2 - t0, t2 - t1)

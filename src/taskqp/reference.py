@@ -14,6 +14,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .checks import numbers
 from .errors import ConfigError
+from .kernels import kernel
 
 Timing = Literal["smooth", "constant"]
 
@@ -73,14 +74,29 @@ class Circle:
             raise ConfigError("reference.timing", self.timing, "'smooth' or 'constant'")
 
     def __call__(self, t: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        s, ds = timing_law(t / self.period, self.timing)
-        th = self.theta0 + 2.0 * math.pi * s  # eq. 27
-        w = 2.0 * math.pi * ds / self.period
-        c, sn = math.cos(th), math.sin(th)
-        x = np.array([self.center[0] + self.radius * c, self.center[1] + self.radius * sn,
-                      self.center[2]])
-        v = np.array([-self.radius * sn * w, self.radius * c * w, 0.0])
-        return x, v
+        """(x_d (3,) [m], xd_dot (3,) [m/s]) at t [s]: new arrays (one kernel; the
+        controller calls this every cycle)."""
+        return _circle(float(t), self.center, float(self.radius), float(self.period),
+                       float(self.theta0), self.timing == "constant")
 
     def sample(self, ts: ArrayLike) -> NDArray[np.float64]:
         return np.array([self(float(t))[0] for t in np.asarray(ts)])
+
+
+@kernel
+def _circle(t, center, radius, period, theta0, constant):
+    """x_d, xd_dot of eq. 27 with the timing law of :func:`timing_law` (its twin)."""
+    tau = min(max(t / period, 0.0), 1.0)
+    if constant:
+        s, ds = tau, 1.0 if tau < 1.0 else 0.0
+    else:
+        s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
+        ds = 30.0 * tau**2 * (1.0 - tau) ** 2
+    th = theta0 + 2.0 * math.pi * s  # eq. 27
+    w = 2.0 * math.pi * ds / period
+    c, sn = math.cos(th), math.sin(th)
+    x = np.empty(3)
+    v = np.empty(3)
+    x[0], x[1], x[2] = center[0] + radius * c, center[1] + radius * sn, center[2]
+    v[0], v[1], v[2] = -radius * sn * w, radius * c * w, 0.0
+    return x, v

@@ -274,6 +274,19 @@ def test_guard_bounds_and_apply(seed, nv, has_a):
     close(corr, w_corr)
 
 
+@EX
+@given(seed=seeds, constant=st.booleans())
+def test_circle(seed, constant):
+    from taskqp import reference
+
+    rng = np.random.default_rng(seed)
+    t, c = float(rng.uniform(-1, 5)), rng.normal(size=3)
+    args = (t, c, float(rng.uniform(0.01, 1)), float(rng.uniform(0.5, 4)),
+            float(rng.uniform(0, 6)), constant)
+    for g, w in zip(reference._circle(*args), twins.circle(*args), strict=True):
+        close(g, w)
+
+
 TESTED = {
     "segment._value", "segment._slope", "segment._minimiser", "segment._local",
     "segment._world", "segment._pairs", "segment._points", "state._points_and_jacobians",
@@ -282,6 +295,7 @@ TESTED = {
     "joint_position_limit._position_box", "joint_acceleration_limit._acceleration_box",
     "qp._combine_boxes", "qp._binding", "qp._normal_equations", "qp._finite_rows", "qp._inside",
     "qp._lower_level", "qp._lower_rows", "projection._project", "guard._bounds", "guard._apply",
+    "reference._circle",
 }
 
 

@@ -241,3 +241,13 @@ def apply(q, prev, qdot, q_hi, q_lo, v, a, has_a, dt):
     x = np.where(np.isfinite(qdot), qdot, 0.0)
     out = np.clip(x, lo, hi)
     return out, float(np.linalg.norm(out - x)) if finite else np.inf
+
+
+# -- reference.py ---------------------------------------------------------------------------
+def circle(t, center, radius, period, theta0, constant):
+    from taskqp.reference import timing_law
+
+    s, ds = timing_law(t / period, "constant" if constant else "smooth")
+    th, w = theta0 + 2 * np.pi * s, 2 * np.pi * ds / period
+    return (center + radius * np.array([np.cos(th), np.sin(th), 0.0]),
+            radius * w * np.array([-np.sin(th), np.cos(th), 0.0]))

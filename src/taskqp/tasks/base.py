@@ -92,11 +92,20 @@ class Task(ABC):
         """v_adj (k,) added to the nominal velocity v_ff + v_fb (k,); None for none."""
         return None
 
+    def __init_subclass__(cls, **kw: object) -> None:
+        super().__init_subclass__(**kw)
+        # which optional methods a class has, so that compute() calls only those
+        cls._has_ff = cls.compute_feedforward is not Task.compute_feedforward
+        cls._has_adj = cls.compute_adjustment is not Task.compute_adjustment
+
+    _has_ff: bool = False
+    _has_adj: bool = False
+
     def compute(self, state: CycleState) -> TaskTerm:
         """The rows (A, b) of this cycle, built from the methods above."""
         J = self.compute_jacobian(state)
         e = self.compute_error(state)
-        ff = self.compute_feedforward(state)
+        ff = self.compute_feedforward(state) if self._has_ff else None
         checked = not self.trusted or state.read_only
         if checked:
             J = checks.matrix(self, "compute_jacobian", J, state.robot.nv)
@@ -116,7 +125,7 @@ class Task(ABC):
                 b = checks.vector(self, "compute_feedback", b, k)
             if ff is not None:
                 b = ff + b
-        adj = self.compute_adjustment(state, b)
+        adj = self.compute_adjustment(state, b) if self._has_adj else None
         if adj is not None:
             if checked:
                 adj = checks.vector(self, "compute_adjustment", adj, k)

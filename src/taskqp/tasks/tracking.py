@@ -86,6 +86,7 @@ class Tracking(Task):
             raise ConfigError("Tracking.max_feedback", self.max_feedback, "a speed > 0 [m/s]")
         if self.repulsion is not None and self.repulsion.drive is None:
             self.repulsion.drive = self
+        self._nominal_key = object()  # the memo's key of this task's nominal velocity
 
     def compute_error(self, state: CycleState) -> NDArray[np.float64]:
         return state.x_ee - state.x_d
@@ -104,13 +105,17 @@ class Tracking(Task):
 
     def compute_adjustment(self, state: CycleState, nominal: NDArray[np.float64]
                            ) -> NDArray[np.float64] | None:
+        # this cycle's nominal velocity, for whoever else asks (a field this task drives)
+        state.memo(self._nominal_key, lambda s: nominal)
         if self.repulsion is None:
             return None
         return self.repulsion.adjustment(state, nominal)  # eq. 20 at the end effector
 
     def nominal(self, state: CycleState) -> NDArray[np.float64]:
-        """xd_dot + K_e e (3,) [m/s]: the nominal end-effector velocity (eq. 22)."""
-        return state.xd_dot + self.compute_feedback(state, self.compute_error(state))
+        """xd_dot + K_e e (3,) [m/s]: the nominal end-effector velocity (eq. 22), computed
+        once a cycle (by this task's rows when they were made first)."""
+        return state.memo(self._nominal_key, lambda s: s.xd_dot + self.compute_feedback(
+            s, self.compute_error(s)))
 
 
 @kernel
