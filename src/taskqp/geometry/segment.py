@@ -109,7 +109,7 @@ class PairField:
                        self.expo, self.quadric)
 
 
-# -- kernels: one pair at a time, compiled (taskqp.jit) ---------------------------------------
+# -- kernels: one pair at a time, compiled (taskqp.kernels) ------------------------------------
 
 @kernel
 def _value(u, h, e, grad):
