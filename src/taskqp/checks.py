@@ -9,6 +9,7 @@ that the controller's ladder handles, not a programming error."""
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -19,16 +20,34 @@ from .errors import ConfigError, OutputError
 _F64 = np.dtype(np.float64)
 
 
-def numbers(field: str, value: Any, shape: tuple[int, ...], unit: str = "") -> NDArray[np.float64]:
+def real(field: str, value: Any, expected: str, *, gt: float | None = None,
+         ge: float | None = None, le: float | None = None, finite: bool = True) -> float:
+    """``value`` as a float if it is a real number (not a bool, not text) within the bounds
+    given (and finite unless ``finite=False``), else :class:`ConfigError` naming ``field``
+    with ``expected``."""
+    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
+        value, (bool, np.bool_))
+    v = float(value) if ok else math.nan
+    ok = ok and not math.isnan(v) and (not finite or math.isfinite(v))
+    ok = ok and (gt is None or v > gt) and (ge is None or v >= ge) and (le is None or v <= le)
+    if not ok:
+        raise ConfigError(field, value, expected)
+    return v
+
+
+def numbers(field: str, value: Any, shape: tuple[int, ...], unit: str = "",
+            what: str | None = None) -> NDArray[np.float64]:
     """``value`` as a float array of ``shape`` with finite entries, or :class:`ConfigError`
-    naming ``field``."""
-    if not shape:
-        what = "a number"
-    elif len(shape) == 1:
-        what = f"{shape[0]} numbers"
-    else:
-        what = f"numbers of shape {shape}"
-    what = f"{what} [{unit}]" if unit else what
+    naming ``field`` (``what``: how to say what is expected, instead of "N numbers")."""
+    if what is None:
+        if not shape:
+            what = "a number"
+        elif len(shape) == 1:
+            what = f"{shape[0]} numbers"
+        else:
+            what = f"numbers of shape {shape}"
+        if unit:
+            what = f"{what} [{unit}]"
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):

@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .checks import real
 from .errors import ConfigError
 from .kernels import kernel
 
@@ -51,9 +52,9 @@ class OutputGuard:
 
     def __post_init__(self) -> None:
         self._key: tuple[int, float] | None = None  # what _constants was computed for
-        if not 0 < self.velocity_scale <= 1:
-            raise ConfigError("OutputGuard.velocity_scale", self.velocity_scale,
-                              "a fraction of the speed limits in (0, 1]")
+        real("OutputGuard.velocity_scale", self.velocity_scale,
+             "a fraction of the speed limits in (0, 1]", gt=0.0, le=1.0)
+        real("OutputGuard.tolerance", self.tolerance, "a finite tolerance >= 0 [rad/s]", ge=0.0)
         if self.a_max is not None:
             a = np.asarray(self.a_max, dtype=float)
             if not np.all(np.isfinite(a)) or np.any(a <= 0):

@@ -166,7 +166,11 @@ class RobotModel:
 
     def with_link_radius(self, radius: float | Sequence[float]) -> RobotModel:
         """A copy whose capsules all have ``radius`` [m] (or one radius per capsule)."""
-        r = np.broadcast_to(np.asarray(radius, float), (len(self.capsules),))
+        try:
+            r = np.broadcast_to(np.asarray(radius, float), (len(self.capsules),))
+        except (TypeError, ValueError):
+            raise ConfigError("link_radius", radius, "positive radii in metres (one, or one "
+                              f"per capsule: {len(self.capsules)})") from None
         if not np.all(np.isfinite(r)) or np.any(r <= 0):
             raise ConfigError("link_radius", radius, "positive radii in metres")
         caps = [dataclasses.replace(c, radius=float(ri))

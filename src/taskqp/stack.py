@@ -8,6 +8,7 @@ from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+from .checks import real
 from .constraints.base import Constraint
 from .controllers import ProjectionController, QPController, make_backend
 from .controllers.base import ModeController
@@ -22,6 +23,23 @@ def _fields(obj: Any) -> dict[str, Any]:
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
         return {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}
     return {k: v for k, v in vars(obj).items() if not k.startswith("_")}
+
+
+def _like(name: str, value: Any, current: Any) -> Any:
+    """``value`` for a field whose value is now ``current``: text that spells a number
+    ("nan", "1e-3") becomes that number where a number is expected; any other text, list or
+    object for a number is refused here, with the field named."""
+    number = isinstance(current, (int, float)) and not isinstance(current, bool)
+    if number and isinstance(value, str):
+        try:
+            value = float(value)
+        except ValueError:
+            raise ConfigError(name, value, f"a number (it is {current!r} now)") from None
+    if number and not (isinstance(value, (int, float)) and not isinstance(value, bool)):
+        raise ConfigError(name, value, f"a number (it is {current!r} now)")
+    if isinstance(current, bool) and not isinstance(value, bool):
+        raise ConfigError(name, value, f"True or False (it is {current!r} now)")
+    return value
 
 
 def _is_component(v: Any) -> bool:
@@ -94,8 +112,9 @@ class Stack:
         if self.compensation not in ("recursive", "feedforward"):
             raise ConfigError("Stack.compensation", self.compensation,
                               "'recursive' or 'feedforward'")
-        if not self.damping >= 0:
-            raise ConfigError("Stack.damping", self.damping, "a damping >= 0")
+        real("Stack.damping", self.damping, "a finite damping >= 0", ge=0.0)
+        real("Stack.regularization", self.regularization, "a finite eps >= 0", ge=0.0)
+        real("Stack.tolerance", self.tolerance, "a finite tolerance > 0", gt=0.0)
         if self.guard is not None and not isinstance(self.guard, OutputGuard):
             raise ConfigError("Stack.guard", self.guard, "a taskqp.OutputGuard or None")
 
@@ -157,16 +176,38 @@ class Stack:
         """
         known = self.parameters()
         changed: dict[int, Any] = {}
-        for name, value in values.items():
-            if name not in known:
-                raise ConfigError("parameter", name, "one of: " + ", ".join(sorted(known)))
-            cls, attr = name.split(".", 1)
-            for obj in self.components():
-                if type(obj).__name__ == cls:
-                    setattr(obj, attr, value)
-                    changed[id(obj)] = obj
-        for obj in changed.values():
-            post = getattr(obj, "__post_init__", None)
-            if post is not None:
-                post()
+        old: list[tuple[Any, str, Any]] = []
+        try:
+            for name, value in values.items():
+                if name not in known:
+                    raise ConfigError("parameter", name, "one of: " + ", ".join(sorted(known)))
+                value = _like(name, value, known[name])
+                cls, attr = name.split(".", 1)
+                for obj in self.components():
+                    if type(obj).__name__ == cls:
+                        old.append((obj, attr, getattr(obj, attr)))
+                        setattr(obj, attr, value)
+                        changed[id(obj)] = obj
+            for obj in changed.values():
+                post = getattr(obj, "__post_init__", None)
+                if post is not None:
+                    try:
+                        post()
+                    except (TypeError, ValueError) as exc:
+                        if isinstance(exc, ConfigError):
+                            raise
+                        bad = [n for n in values if n.startswith(type(obj).__name__ + ".")]
+                        raise ConfigError(bad[0] if bad else type(obj).__name__,
+                                          values.get(bad[0]) if bad else None,
+                                          f"a value {type(obj).__name__} accepts "
+                                          f"({type(exc).__name__}: {exc})") from None
+            self.__post_init__()  # the stack's own checks (weights) see the new values too
+        except ConfigError:
+            for obj, attr, v in reversed(old):  # leave the stack as it was
+                setattr(obj, attr, v)
+            for obj in changed.values():
+                post = getattr(obj, "__post_init__", None)
+                if post is not None:
+                    post()
+            raise
         return self

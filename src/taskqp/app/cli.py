@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError, TaskqpError
-from .files import atomic, commit, temporary, write_json
+from .files import atomic, commit, temporary, writable_dir, write_json
 
 DEFAULT_SCENARIO = "paper_iiwa14"
 DEFAULT_TASKS = "qp"
@@ -146,9 +146,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .simulate import simulate
     from .warmup import warm_up
 
+    out = writable_dir("--out", args.out)  # before the run, not after it
     sc = load_scenario(args.scenario, dt=args.dt, duration=args.duration)
     st = load_stack(args.tasks, sc, solver=args.solver).configure(_settings(args.set))
-    out = Path(args.out)
     rrd = out / "recording.rrd"
     rec = None
     tmp_rrd = temporary(rrd)
@@ -209,6 +209,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from .simulate import simulate
     from .warmup import warm_up
 
+    out = writable_dir("--out", args.out)  # before the runs, not after them
     sc = load_scenario(args.scenario, dt=args.dt, duration=args.duration)
     results = []
     settings = _settings(args.set)
@@ -218,7 +219,6 @@ def cmd_compare(args: argparse.Namespace) -> int:
         print(f"taskqp: running {sc.name} with {st.name}", file=sys.stderr)
         warm_up(sc, st)
         results.append(simulate(sc, st))
-    out = Path(args.out)
     fig = compare_figure(results, out / "compare.png")
     table = [
         ("stack", "mode", "max err", "rms err", "final", "min S", "min clear.", "collides with",
@@ -251,6 +251,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 def cmd_report(args: argparse.Namespace) -> int:
     from .report import build
 
+    writable_dir("--out", args.out)
     print(f"taskqp: building the reproduction report in {args.out}/"
           + (" (quick)" if args.quick else ""), file=sys.stderr)
     rep = build(args.out, quick=args.quick, jobs=args.jobs)
@@ -273,7 +274,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     resolve("tasks", args.tasks)  # fail now, not in every worker
     for r in args.robots:
         load_robot(r)
-    out = Path(args.out)
+    out = writable_dir("--out", args.out)
     if args.scene is not None:
         return _one_scene(SceneSpec(args.seed, args.scene, args.robots[args.scene
                                     % len(args.robots)], args.tasks, args.dt, args.duration,

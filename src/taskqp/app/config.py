@@ -61,9 +61,12 @@ def _import(path: Path, field: str) -> ModuleType:
         raise ConfigError(field, str(path), "a Python file")
     module = importlib.util.module_from_spec(spec)
     try:
-        source = path.read_text()
+        source = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ConfigError(field, str(path), f"a readable file ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(field, str(path), f"a UTF-8 text file (byte {exc.start} is "
+                          f"{exc.object[exc.start:exc.start + 1]!r})") from None
     try:
         code = compile(source, str(path), "exec")
     except SyntaxError as exc:

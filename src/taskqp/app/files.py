@@ -14,6 +14,8 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import ConfigError
+
 
 def temporary(path: str | Path) -> Path:
     """The hidden sibling of ``path`` to write to first (same suffix, for tools that read the
@@ -40,6 +42,23 @@ def atomic(path: str | Path) -> Iterator[Path]:
         tmp.unlink(missing_ok=True)
         raise
     commit(tmp, path)
+
+
+def writable_dir(field: str, path: str | Path) -> Path:
+    """``path`` as a folder that exists and can be written to (made if missing), or a
+    :class:`ConfigError` naming ``field``; checked before a run, not after it."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise ConfigError(field, str(path), "a folder (it is a file)")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / f".taskqp-write-probe-{os.getpid()}"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise ConfigError(field, str(path), f"a folder taskqp can write ({exc.strerror})") \
+            from None
+    return path
 
 
 def write_text(path: str | Path, text: str) -> Path:

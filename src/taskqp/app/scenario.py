@@ -9,11 +9,25 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from ..checks import numbers
 from ..errors import ConfigError
 from ..geometry import Hyperquadric, clearance
 from ..reference import Reference
 from ..robot import RobotModel
 from ..world import World
+
+
+def _available_memory() -> float:
+    """Bytes of memory available to this process (MemAvailable on Linux; 4 GiB elsewhere)."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024.0
+    except OSError:
+        pass
+    return 4.0 * 2**30
+
 
 Q0_LIMIT_TOLERANCE = 1e-4  # [rad] the paper's q0 lies 4.9e-6 rad beyond joint 6's limit
 
@@ -41,15 +55,13 @@ class Scenario:
     duration: float = 3.0
 
     def __post_init__(self) -> None:
-        q0 = np.asarray(self.q0, dtype=float)
-        if q0.shape != (self.robot.nq,):
-            raise ConfigError("q0", self.q0, f"{self.robot.nq} joint positions for "
-                              f"{self.robot.name!r}")
-        if not np.all(np.isfinite(q0)):
-            raise ConfigError("q0", self.q0, "finite joint positions")
-        self.q0 = q0
-        if self.reference is None:
-            raise ConfigError("reference", None, "an end-effector reference (e.g. Circle)")
+        if not isinstance(self.robot, RobotModel):
+            raise ConfigError("robot", self.robot, "a taskqp robot (taskqp.load_robot(...))")
+        self.q0 = numbers("q0", self.q0, (self.robot.nq,),
+                          what=f"{self.robot.nq} joint positions [rad] for {self.robot.name!r}")
+        if not (callable(self.reference) and callable(getattr(self.reference, "sample", None))):
+            raise ConfigError("reference", self.reference,
+                              "an end-effector reference (e.g. taskqp.Circle(...))")
         for name, v in (("dt", self.dt), ("duration", self.duration)):
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ConfigError(name, v, "a positive number of seconds")
@@ -58,9 +70,21 @@ class Scenario:
         if not isinstance(self.obstacles, (list, tuple)):
             raise ConfigError("obstacles", self.obstacles, "a list of obstacles")
         self.obstacles = World(self.obstacles).shapes  # checks each obstacle and the names
+        self._check_size()
         self._check_limits()
         self._check_start_clear()
         self._check_reachable()
+
+    def _check_size(self) -> None:
+        """Refuse a run whose time series would not fit: a quarter of the memory available."""
+        r = self.robot
+        per_step = 8 * (r.nq + r.nv + 16 + len(self.obstacles) + 6 * len(r.capsules))
+        need, avail = self.steps * per_step, _available_memory()
+        if need > avail / 4:
+            min_dt = self.duration * per_step / (avail / 4)
+            raise ConfigError("dt", self.dt, f"a period of at least {min_dt:.3g} s ({self.steps} "
+                              f"cycles of {self.duration:g} s would need {need / 2**30:.1f} GiB "
+                              f"for the run's time series; {avail / 2**30:.1f} GiB is available)")
 
     def _check_limits(self) -> None:
         r = self.robot

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import ConfigError
+from ..checks import real
 from ..kernels import kernel
 from .base import Barrier, Constraint
 
@@ -37,10 +37,9 @@ class JointPositionLimits(Barrier):
     rows = Constraint.rows  # the barrier rows are a box: see box()
 
     def __post_init__(self) -> None:
-        if not self.gain > 0:
-            raise ConfigError("JointPositionLimits.gain", self.gain, "a positive rate [1/s]")
-        if not self.margin >= 0:
-            raise ConfigError("JointPositionLimits.margin", self.margin, "a margin >= 0 [rad]")
+        real("JointPositionLimits.gain", self.gain, "a positive rate [1/s]", gt=0.0,
+             finite=False)
+        real("JointPositionLimits.margin", self.margin, "a finite margin >= 0 [rad]", ge=0.0)
 
     def compute_barrier(self, state: CycleState
                         ) -> tuple[NDArray[np.float64], NDArray[np.float64], None]:

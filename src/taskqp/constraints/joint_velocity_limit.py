@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import ConfigError
+from ..checks import real
 from ..kernels import kernel
 from .base import Constraint
 
@@ -29,8 +29,7 @@ class JointVelocityLimits(Constraint):
     trusted = True
 
     def __post_init__(self) -> None:
-        if not 0 < self.scale <= 1:
-            raise ConfigError("JointVelocityLimits.scale", self.scale, "a fraction in (0, 1]")
+        real("JointVelocityLimits.scale", self.scale, "a fraction in (0, 1]", gt=0.0, le=1.0)
 
     def box(self, state: CycleState, lb: NDArray[np.float64], ub: NDArray[np.float64]
             ) -> None:

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from ..checks import real
 from ..errors import ConfigError
 from ..kernels import kernel
 from .base import Barrier
@@ -43,14 +44,11 @@ class PseudoDistance(Barrier):
     trusted = True
 
     def __post_init__(self) -> None:
-        if not np.isfinite(self.bound):
-            raise ConfigError("PseudoDistance.bound", self.bound, "a finite S")
-        if not self.activation > self.bound:
-            raise ConfigError("PseudoDistance.activation", self.activation,
-                              f"an S above bound = {self.bound}")
-        if not self.gain > 0:
-            raise ConfigError("PseudoDistance.gain", self.gain, "a positive rate [1/s]")
-        if not self.max_pairs >= 1:
+        bound = real("PseudoDistance.bound", self.bound, "a finite S")
+        real("PseudoDistance.activation", self.activation, f"an S above bound = {bound}",
+             gt=bound, finite=False)
+        real("PseudoDistance.gain", self.gain, "a positive rate [1/s]", gt=0.0, finite=False)
+        if not (isinstance(self.max_pairs, (int, np.integer)) and self.max_pairs >= 1):
             raise ConfigError("PseudoDistance.max_pairs", self.max_pairs, "an integer >= 1")
 
     @property

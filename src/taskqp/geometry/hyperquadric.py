@@ -16,7 +16,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..checks import numbers
+from ..checks import numbers, real
 from ..errors import ConfigError
 
 Inflation = Literal["scaled", "axes"]
@@ -74,9 +74,8 @@ class Hyperquadric:
     @classmethod
     def sphere(cls, name: str, center: ArrayLike, radius: float) -> Hyperquadric:
         """A sphere of ``radius`` [m] (eq. 2 before inflation)."""
-        if not np.isfinite(radius) or radius <= 0:
-            raise ConfigError(f"obstacle {name!r}.radius", radius, "a positive radius in metres")
-        return cls(name, np.asarray(center, float), np.full(3, float(radius)))
+        r = real(f"obstacle {name!r}.radius", radius, "a positive radius in metres", gt=0.0)
+        return cls(name, _vec3(f"obstacle {name!r}.center", center), np.full(3, r))
 
     @classmethod
     def ellipsoid(

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from ..checks import real
 from ..errors import ConfigError
 from .base import Task
 from .repulsion import DynamicRepulsion
@@ -49,10 +50,9 @@ class LinkAvoidance(Task):
     trusted = True
 
     def __post_init__(self) -> None:
-        if not self.threshold > 0:
-            raise ConfigError("LinkAvoidance.threshold", self.threshold, "a positive S")
-        if not self.v_max >= 0:
-            raise ConfigError("LinkAvoidance.v_max", self.v_max, "a speed >= 0 [m/s]")
+        real("LinkAvoidance.threshold", self.threshold, "a positive S", gt=0.0, finite=False)
+        real("LinkAvoidance.v_max", self.v_max, "a finite speed >= 0 [m/s]", ge=0.0)
+        real("LinkAvoidance.sharpness", self.sharpness, "a finite k > 0", gt=0.0)
         if self.profile not in ("tanh", "printed"):
             raise ConfigError("LinkAvoidance.profile", self.profile, "'tanh' or 'printed'")
         self._empty: NDArray[np.float64] | None = None

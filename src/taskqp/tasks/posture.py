@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..checks import real
 from ..errors import ConfigError
 from .base import Task
 
@@ -47,9 +47,7 @@ class Posture(Task):
                                   "'center', 'initial' or joint positions [rad]") from None
             if t.ndim != 1 or not np.all(np.isfinite(t)):
                 raise ConfigError("Posture.target", self.target, "finite joint positions [rad]")
-        if not (isinstance(self.gain, (int, float)) and math.isfinite(self.gain)
-                and self.gain >= 0):
-            raise ConfigError("Posture.gain", self.gain, "a finite rate >= 0 [1/s]")
+        real("Posture.gain", self.gain, "a finite rate >= 0 [1/s]", ge=0.0)
 
     def _constants(self, state: CycleState) -> None:
         robot = state.robot

@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING, Literal, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from ..checks import real
 from ..errors import ConfigError
 from ..kernels import kernel
 
@@ -66,10 +67,12 @@ class DynamicRepulsion:
     drive: Driver | None = dataclass_field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        if not self.beta >= 1:
-            raise ConfigError("DynamicRepulsion.beta", self.beta, "a number >= 1")
-        if not self.threshold > 0:
-            raise ConfigError("DynamicRepulsion.threshold", self.threshold, "a positive S")
+        real("DynamicRepulsion.beta", self.beta, "a finite number >= 1", ge=1.0)
+        real("DynamicRepulsion.threshold", self.threshold, "a positive S", gt=0.0, finite=False)
+        real("DynamicRepulsion.scale", self.scale, "a finite gain >= 0 [m]", ge=0.0)
+        real("DynamicRepulsion.max_speed", self.max_speed, "a speed > 0 [m/s]", gt=0.0,
+             finite=False)
+        real("DynamicRepulsion.min_S", self.min_S, "a finite S > 0", gt=0.0)
         if self.cutoff not in ("smooth", "hard"):
             raise ConfigError("DynamicRepulsion.cutoff", self.cutoff, "'smooth' or 'hard'")
         if self.velocity not in ("command", "measured"):

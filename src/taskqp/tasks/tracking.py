@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..checks import real
 from ..errors import ConfigError
 from ..kernels import kernel
 from .base import Task
@@ -82,8 +83,11 @@ class Tracking(Task):
     trusted = True
 
     def __post_init__(self) -> None:
-        if self.max_feedback is not None and not self.max_feedback > 0:
-            raise ConfigError("Tracking.max_feedback", self.max_feedback, "a speed > 0 [m/s]")
+        if self.max_feedback is not None:
+            real("Tracking.max_feedback", self.max_feedback, "a speed > 0 [m/s] or None", gt=0.0,
+                 finite=False)
+        if not isinstance(self.gain, AdaptiveGain):
+            raise ConfigError("Tracking.gain", self.gain, "an AdaptiveGain (or constant_gain(k))")
         if self.repulsion is not None and self.repulsion.drive is None:
             self.repulsion.drive = self
         self._nominal_key = object()  # the memo's key of this task's nominal velocity
