@@ -5,8 +5,8 @@ would stand in), a sphere is moved by hand every cycle, and the run is logged to
     .venv/bin/python examples/live_loop.py --view     # also streams to a Rerun viewer
 
 Open the file with ``.venv/bin/rerun out/live_loop.rrd``. The ball's velocity is handed to the
-world with its pose; the pseudo-distance barrier does not use it yet, so while the ball comes
-down onto the arm S can dip a little below its bound (the printed summary says by how much).
+world with its pose, and the pseudo-distance barrier adds the resulting dS/dt to its rows
+(docs/moving-obstacles.md), so S stays at its bound while the ball comes down onto the arm.
 """
 
 from __future__ import annotations

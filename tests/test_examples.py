@@ -25,7 +25,8 @@ def test_live_loop_runs_by_itself_and_writes_a_recording(tmp_path):
     assert took < 30.0
     m = re.search(r"(\d+) cycles, smallest S ([-\d.]+) .* statuses \{(.*)\}", r.stdout)
     assert m, r.stdout
-    assert int(m.group(1)) == 3000 and float(m.group(2)) > 0.15  # clear of both spheres
+    # the barrier knows the ball's velocity: S kept at its bound (0.2) to the printed digits
+    assert int(m.group(1)) == 3000 and float(m.group(2)) >= 0.2
     assert "braked" not in m.group(3)
     assert out.stat().st_size > 10_000
     verify = subprocess.run([sys.executable, "-m", "rerun", "rrd", "verify", str(out)],

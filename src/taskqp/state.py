@@ -76,6 +76,8 @@ class CycleState:
         self._xd_dot = np.zeros(3)
         self._kin = False
         self._pairs: PairState | None = None
+        self._rates: NDArray[np.float64] | None = None
+        self._still: NDArray[np.float64] | None = None
         self._ee_pd: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
         self._frames: dict[tuple[int, int], Any] = {}
         self._memo: dict[int, Any] = {}
@@ -95,6 +97,7 @@ class CycleState:
         self._qd = qdot_measured
         self._kin = False
         self._pairs = None
+        self._rates = None
         self._ee_pd = None
         if self._frames:
             self._frames.clear()
@@ -230,6 +233,29 @@ class CycleState:
             self._pairs = p
         return self._pairs
 
+    @property
+    def pair_rates(self) -> NDArray[np.float64]:
+        """(L, O) dS/dt of every pair from the obstacles' twists, the closest material point
+        held (envelope theorem): -grad S . (v + w x (p - c)) [1/s]; zeros in a still world."""
+        if self._rates is None:
+            p, w = self.pairs, self.world
+            if w.moving:
+                self._rates = _pair_rates(p.point, p.grad, w.center, w.linear, w.angular)
+                if self.read_only:
+                    _freeze(self._rates)
+            else:
+                self._rates = self.zero_rates()
+        return self._rates
+
+    def zero_rates(self) -> NDArray[np.float64]:
+        """(L, O) zeros: the dS/dt of a still world (made once per shape)."""
+        z = self._still
+        if z is None or z.shape != (self.n_links, self.n_obstacles):
+            z = self._still = np.zeros((self.n_links, self.n_obstacles))
+            if self.read_only:
+                _freeze(z)
+        return z
+
     def closest_pair(self) -> tuple[int, int, float]:
         """(link, obstacle, S) of the pair with the smallest pseudo-distance (eq. 9)."""
         if self.n_obstacles == 0:
@@ -266,6 +292,27 @@ class CycleState:
 def _freeze(*arrays: NDArray[Any]) -> None:
     for a in arrays:
         a.flags.writeable = False
+
+
+@kernel
+def _pair_rates(point, grad, center, linear, angular):
+    """dS/dt (L, O) of every pair's closest point p under obstacle o's twist (v, w): the
+    obstacle frame moves, so u = R^T (p - c) changes by -R^T (v + w x (p - c)) and
+    dS/dt = -grad S . (v + w x (p - c)) with grad S in the world frame."""
+    L, n_obs = point.shape[0], point.shape[1]
+    out = np.empty((L, n_obs))
+    for o in range(n_obs):
+        v0, v1, v2 = linear[o, 0], linear[o, 1], linear[o, 2]
+        w0, w1, w2 = angular[o, 0], angular[o, 1], angular[o, 2]
+        for li in range(L):
+            r0 = point[li, o, 0] - center[o, 0]
+            r1 = point[li, o, 1] - center[o, 1]
+            r2 = point[li, o, 2] - center[o, 2]
+            u0 = v0 + w1 * r2 - w2 * r1
+            u1 = v1 + w2 * r0 - w0 * r2
+            u2 = v2 + w0 * r1 - w1 * r0
+            out[li, o] = -(grad[li, o, 0] * u0 + grad[li, o, 1] * u1 + grad[li, o, 2] * u2)
+    return out
 
 
 @kernel

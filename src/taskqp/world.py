@@ -37,6 +37,7 @@ class World:
         linear: (O, 3) linear velocity of each centre [m/s].
         angular: (O, 3) angular velocity of each obstacle in the world frame [rad/s].
         version: incremented by every :meth:`set_pose`.
+        moving: whether any obstacle has a non-zero twist (the barriers then add dS/dt).
     """
 
     def __init__(self, obstacles: Sequence[Hyperquadric] = ()) -> None:
@@ -60,6 +61,7 @@ class World:
         self.linear = np.zeros((n_obs, 3))
         self.angular = np.zeros((n_obs, 3))
         self.version = 0
+        self.moving = False  # whether any obstacle has a non-zero twist
         for i, o in enumerate(obstacles):
             self._write(i, o.center, o.rotation)
 
@@ -112,6 +114,8 @@ class World:
             self.linear[i] = numbers(f"obstacle {name!r}.linear", linear, (3,))
         if angular is not None:
             self.angular[i] = numbers(f"obstacle {name!r}.angular", angular, (3,))
+        if linear is not None or angular is not None:
+            self.moving = bool(np.any(self.linear) or np.any(self.angular))
         self._write(i, p, R)
 
     def _write(self, i: int, p: NDArray[np.float64], R: NDArray[np.float64] | None) -> None:
@@ -126,4 +130,5 @@ class World:
         w = World(self._shapes)
         w.center[:], w.rotation[:], w.aligned[:] = self.center, self.rotation, self.aligned
         w.linear[:], w.angular[:] = self.linear, self.angular
+        w.moving = self.moving
         return w

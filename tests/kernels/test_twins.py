@@ -105,6 +105,16 @@ def test_points_and_jacobians(seed, nv, P):
     close(got[1], want[1])
 
 
+@EX
+@given(seed=seeds, L=st.integers(1, 5), n_obs=st.integers(0, 4))
+def test_pair_rates(seed, L, n_obs):
+    rng = np.random.default_rng(seed)
+    point, grad = rng.normal(size=(L, n_obs, 3)), rng.normal(size=(L, n_obs, 3))
+    center, lin, ang = (rng.normal(size=(n_obs, 3)) for _ in range(3))
+    close(state._pair_rates(point, grad, center, lin, ang),
+          twins.pair_rates(point, grad, center, lin, ang))
+
+
 # -- tasks ------------------------------------------------------------------------------------
 @EX
 @given(seed=seeds, cap=st.sampled_from([np.inf, 0.5, 0.01]))
@@ -141,12 +151,13 @@ def test_barriers_and_rows(seed, L, n_obs, max_pairs, nv):
     lam, grad = rng.random((L, n_obs)), rng.normal(size=(L, n_obs, 3))
     J_a, J_b = rng.normal(size=(L, 3, nv)), rng.normal(size=(L, 3, nv))
     J_a[0] = J_b[0] = 0.0  # a link no joint moves: its rows are dropped
-    got = pd._barriers(S, lam, grad, J_a, J_b, 3.0, max_pairs, 0.2)
-    want = twins.barriers(S, lam, grad, J_a, J_b, 3.0, max_pairs, 0.2)
-    close(got[0], want[0])
-    close(got[1], want[1])
-    got = pd._rows(S, lam, grad, J_a, J_b, 3.0, max_pairs, 0.2, 50.0)
-    want = twins.rows(S, lam, grad, J_a, J_b, 3.0, max_pairs, 0.2, 50.0)
+    rates = rng.normal(size=(L, n_obs))
+    got = pd._barriers(S, lam, grad, J_a, J_b, rates, 3.0, max_pairs, 0.2)
+    want = twins.barriers(S, lam, grad, J_a, J_b, rates, 3.0, max_pairs, 0.2)
+    for g, w in zip(got, want, strict=True):
+        close(g, w)
+    got = pd._rows(S, lam, grad, J_a, J_b, rates, 3.0, max_pairs, 0.2, 50.0)
+    want = twins.rows(S, lam, grad, J_a, J_b, rates, 3.0, max_pairs, 0.2, 50.0)
     close(got[0], want[0])
     close(got[1], want[1])
 
@@ -295,7 +306,7 @@ TESTED = {
     "joint_position_limit._position_box", "joint_acceleration_limit._acceleration_box",
     "qp._combine_boxes", "qp._binding", "qp._normal_equations", "qp._finite_rows", "qp._inside",
     "qp._lower_level", "qp._lower_rows", "projection._project", "guard._bounds", "guard._apply",
-    "reference._circle",
+    "reference._circle", "state._pair_rates",
 }
 
 

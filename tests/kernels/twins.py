@@ -126,7 +126,13 @@ def adjustment(x, v, S, grad_S, centers, beta, threshold, min_S, smooth, scale, 
 
 
 # -- constraints ----------------------------------------------------------------------------
-def barriers(S, lam, grad, J_a, J_b, activation, max_pairs, bound):
+def pair_rates(point, grad, center, linear, angular):
+    r = point - center[None]
+    u = linear[None] + np.cross(np.broadcast_to(angular[None], r.shape), r)
+    return -np.sum(grad * u, axis=-1)
+
+
+def barriers(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound):
     flat = np.flatnonzero(S.ravel() < activation)
     flat = flat[np.argsort(S.ravel()[flat], kind="stable")][:max_pairs] if len(flat) > \
         max_pairs else flat
@@ -135,12 +141,12 @@ def barriers(S, lam, grad, J_a, J_b, activation, max_pairs, bound):
     Jp = (1 - t) * J_a[li] + t * J_b[li]  # (k, 3, nv)
     J = np.einsum("kc,kcn->kn", grad[li, oi], Jp)
     keep = np.sum(J * J, axis=1) > 1e-24
-    return (S[li, oi] - bound)[keep], J[keep]
+    return (S[li, oi] - bound)[keep], J[keep], rates[li, oi][keep]
 
 
-def rows(S, lam, grad, J_a, J_b, activation, max_pairs, bound, rate):
-    h, J = barriers(S, lam, grad, J_a, J_b, activation, max_pairs, bound)
-    return -J, rate * h
+def rows(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound, rate):
+    h, J, h_t = barriers(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound)
+    return -J, rate * h + h_t
 
 
 def velocity_box(v_max, scale, lb, ub):

@@ -35,12 +35,16 @@ class PseudoDistance(Barrier):
         activation: pairs with S below this get a row; farther pairs never reach the QP.
         gain: barrier rate [1/s]; gamma = min(1, gain * dt).
         max_pairs: most rows per cycle (the nearest pairs).
+        moving: add dS/dt from the obstacles' twists to each row (docs/moving-obstacles.md),
+            so that an approaching obstacle is met with the margin kept; False keeps the
+            static barrier (the obstacle's motion unknown to it).
     """
 
     bound: float = 0.2
     activation: float = 3.0
     gain: float = 50.0
     max_pairs: int = 8
+    moving: bool = True
     trusted = True
 
     def __post_init__(self) -> None:
@@ -56,27 +60,30 @@ class PseudoDistance(Barrier):
         """The S below which pairs get a row."""
         return float(self.activation)
 
+    def _rates(self, state: CycleState) -> NDArray[np.float64]:
+        return state.pair_rates if self.moving else state.zero_rates()
+
     def compute_barrier(self, state: CycleState
-                        ) -> tuple[NDArray[np.float64], NDArray[np.float64], None]:
-        """(S - bound (k,), dS/dq (k, nv), None) of the nearest active pairs."""
+                        ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """(S - bound (k,), dS/dq (k, nv), dS/dt (k,)) of the nearest active pairs."""
         pairs = state.pairs
-        h, J = _barriers(pairs.S, pairs.lam, pairs.grad, state.J_a, state.J_b,
-                         float(self.activation), int(self.max_pairs), float(self.bound))
-        return h, J, None
+        return _barriers(pairs.S, pairs.lam, pairs.grad, state.J_a, state.J_b,
+                         self._rates(state), float(self.activation), int(self.max_pairs),
+                         float(self.bound))
 
     def rows(self, state: CycleState) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The barrier rows of :meth:`compute_barrier` in one kernel (the hot path): the same
-        -dh/dq q_dot <= rate h as the base's generic rows, at the base's rate."""
+        -dh/dq q_dot <= rate h + dh/dt as the base's generic rows, at the base's rate."""
         pairs = state.pairs
-        return _rows(pairs.S, pairs.lam, pairs.grad, state.J_a, state.J_b,
+        return _rows(pairs.S, pairs.lam, pairs.grad, state.J_a, state.J_b, self._rates(state),
                      float(self.activation), int(self.max_pairs), float(self.bound),
                      self.rate(state.dt))
 
 
 @kernel
-def _barriers(S, lam, grad, J_a, J_b, activation, max_pairs, bound):
-    """h (k,) = S - bound and dh/dq (k, nv) of every pair with S < activation (the nearest
-    max_pairs)."""
+def _barriers(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound):
+    """h (k,) = S - bound, dh/dq (k, nv) and dh/dt (k,) (from ``rates`` (L, O)) of every pair
+    with S < activation (the nearest max_pairs)."""
     L, n_obs = S.shape
     nv = J_a.shape[2]
     cand = np.empty(L * n_obs, dtype=np.int64)
@@ -92,6 +99,7 @@ def _barriers(S, lam, grad, J_a, J_b, activation, max_pairs, bound):
         k = max_pairs
     J = np.empty((k, nv))
     h = np.empty(k)
+    h_t = np.empty(k)
     m = 0
     for i in cand:
         li, oi = i // n_obs, i % n_obs
@@ -108,16 +116,17 @@ def _barriers(S, lam, grad, J_a, J_b, activation, max_pairs, bound):
         # make the QP infeasible
         if norm2 > 1e-24:
             h[m] = S[li, oi] - bound  # eq. 11: h = S - d^2
+            h_t[m] = rates[li, oi]
             m += 1
-    return h[:m], J[:m]
+    return h[:m], J[:m], h_t[:m]
 
 
 @kernel
-def _rows(S, lam, grad, J_a, J_b, activation, max_pairs, bound, rate):
-    """G = -dh/dq (k, nv), u = rate h (k,) of :func:`_barriers`."""
-    h, J = _barriers(S, lam, grad, J_a, J_b, activation, max_pairs, bound)
+def _rows(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound, rate):
+    """G = -dh/dq (k, nv), u = rate h + dh/dt (k,) of :func:`_barriers`."""
+    h, J, h_t = _barriers(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound)
     for m in range(h.shape[0]):
-        h[m] *= rate
+        h[m] = rate * h[m] + h_t[m]
         for n in range(J.shape[1]):
             J[m, n] = -J[m, n]
     return J, h

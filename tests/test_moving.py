@@ -1,0 +1,115 @@
+"""Moving obstacles in the pseudo-distance barrier: dS/dt from each obstacle's twist against
+finite differences of the pair minimum under that motion, and a sphere driven at the arm that
+the barrier keeps at its bound only when it knows the sphere's velocity."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.spatial.transform import Rotation
+
+import taskqp
+from taskqp.constraints import (
+    JointAccelerationLimits,
+    JointPositionLimits,
+    JointVelocityLimits,
+    PseudoDistance,
+)
+from taskqp.tasks import Damping, Posture, Tracking, constant_gain
+
+from .conftest import state_at
+
+
+def _world(rng, n):
+    obs = []
+    for i in range(n):
+        c = rng.uniform([-0.3, -0.3, 0.2], [0.5, 0.5, 1.0])
+        R = Rotation.random(random_state=int(rng.integers(2**31))).as_matrix()
+        e = (1.0, 1.0, 1.0) if rng.random() < 0.5 else tuple(rng.uniform(1.0, 3.0, 3))
+        obs.append(taskqp.Hyperquadric(f"o{i}", c, rng.uniform(0.03, 0.12, 3), exponents=e,
+                                       rotation=R))
+    return obs
+
+
+def _moved(world, obs, t):
+    """The world with every obstacle moved for t seconds at its twist (world frame)."""
+    w = taskqp.World(obs)
+    for i, o in enumerate(obs):
+        dR = Rotation.from_rotvec(world.angular[i] * t).as_matrix()
+        w.set_pose(o.name, o.center + world.linear[i] * t, dR @ o.rotation)
+    return w
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 3))
+def test_dS_dt_matches_finite_differences_of_the_moving_minimum(paper, seed, n):
+    rng = np.random.default_rng(seed)
+    obs = _world(rng, n)
+    world = taskqp.World(obs)
+    for o in obs:
+        world.set_pose(o.name, o.center, linear=rng.normal(0, 0.3, 3),
+                       angular=rng.normal(0, 1.0, 3))
+    q = paper.q0 + rng.uniform(-0.3, 0.3, 7)
+    s = state_at(paper, q, world=world)
+    rates = s.pair_rates
+    h = 1e-6
+    up = state_at(paper, q, world=_moved(world, obs, h)).pairs.S
+    down = state_at(paper, q, world=_moved(world, obs, -h)).pairs.S
+    num = (up - down) / (2 * h)
+    assert np.allclose(rates, num, rtol=1e-4, atol=1e-4 * (1 + np.abs(num).max()))
+
+
+def test_a_still_world_has_no_rate(paper):
+    s = state_at(paper, paper.q0)
+    assert not s.world.moving and np.all(s.pair_rates == 0.0)
+
+
+def _approach(paper, moving: bool, speed=0.3):
+    """A sphere driven at the flange, which holds its start: the arm must give way."""
+    robot = paper.robot
+    stack = taskqp.Stack(
+        levels=[[Tracking(gain=constant_gain(20.0)), Damping(weight=1e-3)], [Posture()]],
+        constraints=[PseudoDistance(bound=0.2, activation=3.0, moving=moving),
+                     JointPositionLimits(), JointVelocityLimits(),
+                     JointAccelerationLimits(a_max=50.0)])
+    x0 = robot.ee_position(paper.q0)
+    start = x0 + np.array([0.0, 0.0, 0.25])  # above the flange, which points up at q0
+    v = np.array([0.0, 0.0, -speed])
+    world = taskqp.World([taskqp.sphere("ball", start, 0.03)])
+    ctrl = taskqp.Controller(stack, robot, world, paper.dt)
+    q, worst, hold = paper.q0.copy(), np.inf, (x0, np.zeros(3))
+    statuses, gap = set(), np.inf
+    for k in range(1200):  # 1.2 s: the ball ends 0.11 m past the flange's start
+        t = k * paper.dt
+        world.set_pose("ball", start + v * t, linear=v)
+        res = ctrl.step(q, t, hold)
+        worst = min(worst, float(res.S_min[0]))
+        statuses.add(res.status)
+        gap = min(gap, _clearance(robot, q, start + v * t, 0.03))
+        q = pin.integrate(robot.model, q, res.qdot * paper.dt)
+    assert statuses <= {"solved", "degraded"}, statuses  # never softened: an avoidable ball
+    return worst, gap
+
+
+def _clearance(robot, q, c, r):
+    """The exact surface distance [m] of a sphere (c, r) to the arm's capsules, written here
+    (closed form: the nearest point of each segment), independent of taskqp's pseudo-distance."""
+    a, b = robot.segments(q)
+    ab = b - a
+    t = np.clip(np.einsum("ij,ij->i", c - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab),
+                                                              1e-18), 0.0, 1.0)
+    d = np.linalg.norm(a + t[:, None] * ab - c, axis=1) - robot.radii - r
+    return float(d.min())
+
+
+def test_the_velocity_term_keeps_the_bound_where_the_static_barrier_does_not(paper):
+    (S_with, gap_with), (S_without, gap_without) = _approach(paper, True), _approach(paper, False)
+    print(f"\nball at 0.3 m/s onto the flange: with dS/dt min S {S_with:.4f}, clearance "
+          f"{1e3 * gap_with:.2f} mm; without: min S {S_without:.4f}, clearance "
+          f"{1e3 * gap_without:.2f} mm")
+    assert S_with >= 0.2 - 0.01, S_with  # the bound, to the linearisation's error
+    # S >= 0.2 for two radii of 0.03 m is a clearance of 0.06 (sqrt(1.2) - 1) = 5.7 mm
+    assert gap_with >= 0.005, gap_with
+    assert S_without < 0.2 - 0.1 and gap_without < 0.002, (S_without, gap_without)
