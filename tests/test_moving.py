@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
@@ -113,3 +114,38 @@ def test_the_velocity_term_keeps_the_bound_where_the_static_barrier_does_not(pap
     # S >= 0.2 for two radii of 0.03 m is a clearance of 0.06 (sqrt(1.2) - 1) = 5.7 mm
     assert gap_with >= 0.005, gap_with
     assert S_without < 0.2 - 0.1 and gap_without < 0.002, (S_without, gap_without)
+
+
+def _sphere_gap(robot, qs, centers, r):
+    """min over samples of the exact sphere-to-capsule surface distance [m] (written here)."""
+    return min(_clearance(robot, q, c, r) for q, c in zip(qs, centers, strict=True))
+
+
+def test_the_moving_sphere_scenario_keeps_its_margin_only_with_the_velocity_term():
+    sc = taskqp.load_scenario("moving_sphere")
+    out = {}
+    for moving in (True, False):
+        st = taskqp.load_stack("qp", sc)
+        st.configure({"PseudoDistance.moving": moving})
+        res = taskqp.simulate(sc, st)
+        m = res.metrics
+        # the metrics judge the obstacle where it was at each instant, on the fine grid ...
+        # (the paper's q0 lies 4.9e-6 rad beyond joint 6's limit: that is the excess)
+        assert m["infeasible_cycles"] == 0 and m["joint_limits"]["max_position_excess"] < 1e-5
+        # ... and so does a closed form written here, at every control sample
+        gap = _sphere_gap(sc.robot, res.q, res.obstacle_center[:, 0], 0.03)
+        assert abs(gap - m["obstacles"][0]["min_clearance"]) < 2e-4, (gap, m["obstacles"])
+        out[moving] = (m["collided"], gap, m["obstacles"][0]["min_pseudo_distance"])
+    margin = 0.06 * (1.2**0.5 - 1.0)  # S >= 0.2 for two radii of 0.03 m: 5.7 mm
+    assert out[True][0] is False and out[True][1] >= margin - 2e-4, out
+    assert out[False][1] < margin - 3e-3, out  # without the term: well inside the margin
+    print(f"\nmoving_sphere: with dS/dt min clearance {1e3 * out[True][1]:.2f} mm (min S "
+          f"{out[True][2]:.3f}); without: {1e3 * out[False][1]:.2f} mm (min S {out[False][2]:.3f})")
+
+
+def test_a_motion_for_an_unknown_obstacle_is_one_line():
+    base = taskqp.load_scenario("moving_sphere")
+    with pytest.raises(taskqp.ConfigError, match="motions.*ghost"):
+        taskqp.Scenario(name="x", robot=base.robot, q0=base.q0, reference=base.reference,
+                        obstacles=base.obstacles,
+                        motions={"ghost": taskqp.constant_velocity((0, 0, 0), (0, 0, 0))})

@@ -42,3 +42,16 @@ def test_recording_has_entities_and_rows(tmp_path):
     verify = subprocess.run([sys.executable, "-m", "rerun", "rrd", "verify", str(path)],
                             capture_output=True, text=True)
     assert verify.returncode == 0, verify.stderr[-500:]
+
+
+def test_a_moving_obstacle_moves_in_the_recording(tmp_path):
+    sc = taskqp.load_scenario("moving_sphere", duration=0.5)
+    res = taskqp.simulate(sc, taskqp.load_stack("qp", sc), compute_metrics=False)
+    reader = rc.RrdReader(str(record(res, tmp_path / "run.rrd")))
+    chunks = [ch for ch in reader.stream()
+              if ch.entity_path == "/world/obstacles" and not ch.is_static]
+    assert sum(ch.num_rows for ch in chunks) == len(range(0, sc.steps, ARM_EVERY))
+    centers = [c for ch in chunks
+               for c in ch.to_record_batch().column("Ellipsoids3D:centers").to_pylist()]
+    ys = [float(np.asarray(c)[0][1]) for c in centers]
+    assert ys[0] > ys[-1] + 0.1  # it moved along -y (0.3 m/s for half a second)

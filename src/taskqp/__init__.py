@@ -39,6 +39,7 @@ from .errors import (
 )
 from .geometry import Hyperquadric
 from .guard import OutputGuard
+from .motion import ConstantVelocity, Motion, constant_velocity
 from .reference import Circle
 from .robot import RobotModel, load_robot
 from .stack import Stack
@@ -85,12 +86,14 @@ def __getattr__(name: str) -> Any:
 
 __all__ = [
     "Circle",
+    "ConstantVelocity",
     "ConfigError",
     "Controller",
     "CycleState",
     "ellipsoid",
     "FrameNotFound",
     "Hyperquadric",
+    "Motion",
     "OutputError",
     "OutputGuard",
     "Result",
@@ -103,6 +106,7 @@ __all__ = [
     "StepResult",
     "TaskqpError",
     "World",
+    "constant_velocity",
     "constraints",
     "load_robot",
     "load_scenario",

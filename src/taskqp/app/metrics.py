@@ -11,6 +11,7 @@ each sub-step moves less than ``RESOLUTION`` and evaluated there.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import TYPE_CHECKING, Any
 
@@ -38,24 +39,71 @@ def fine_clearance(res: Result, resolution: float = RESOLUTION
     robot, obstacles = sc.robot, sc.obstacles
     radii = robot.radii
     a, b, _ = robot.segments_batch(res.q)
-    c = clearance(a, b, radii, obstacles).min(axis=1)  # (T + 1, O)
     if not obstacles:
-        return res.t, c
+        return res.t, np.zeros((len(res.t), 0))
+    moving = bool(sc.motions)
+    if moving:  # each sample at the poses the obstacles had then
+        c = _moving_clearance(a, b, radii, obstacles, res.obstacle_center,
+                              res.obstacle_rotation)
+    else:
+        c = clearance(a, b, radii, obstacles).min(axis=1)  # (T + 1, O)
     dq = np.abs(np.diff(res.q, axis=0)).sum(axis=1)  # (T,)
-    delta = robot.reach_bound() * dq
-    close = np.any(c[:-1] + c[1:] <= delta[:, None], axis=1)
+    delta = (robot.reach_bound() * dq)[:, None] + _obstacle_travel(res, obstacles)  # (T, O)
+    close = np.any(c[:-1] + c[1:] <= delta, axis=1)
     ts, cs = [res.t], [c]
     for k in np.flatnonzero(close):
-        n = min(MAX_SUBSTEPS, max(2, math.ceil(delta[k] / resolution)))
+        n = min(MAX_SUBSTEPS, max(2, math.ceil(float(delta[k].max()) / resolution)))
         s = np.arange(1, n) / n
         qs = np.array([pin.interpolate(robot.model, res.q[k], res.q[k + 1], float(si))
                        for si in s])
         aa, bb, _ = robot.segments_batch(qs)
-        cs.append(clearance(aa, bb, radii, obstacles, cutoff=c.min(axis=0)).min(axis=1))
-        ts.append(res.t[k] + s * (res.t[k + 1] - res.t[k]))
+        tk = res.t[k] + s * (res.t[k + 1] - res.t[k])
+        if moving:  # the obstacles where their motions put them at those instants
+            poses = [sc.obstacles_at(float(t)) for t in tk]
+            cen = np.array([[o.center for o in p] for p in poses])
+            rot = np.array([[o.rotation for o in p] for p in poses])
+            cs.append(_moving_clearance(aa, bb, radii, obstacles, cen, rot))
+        else:
+            cs.append(clearance(aa, bb, radii, obstacles, cutoff=c.min(axis=0)).min(axis=1))
+        ts.append(tk)
     t = np.concatenate(ts)
     order = np.argsort(t, kind="stable")
     return t[order], np.concatenate(cs)[order]
+
+
+def _moving_clearance(a: NDArray[np.float64], b: NDArray[np.float64],
+                      radii: NDArray[np.float64], obstacles: list[Any],
+                      centers: NDArray[np.float64], rotations: NDArray[np.float64]
+                      ) -> NDArray[np.float64]:
+    """(K, O) clearance of capsules a, b (K, L, 3) to obstacles whose pose differs per sample
+    (centers (K, O, 3), rotations (K, O, 3, 3)): each obstacle at rest in its own frame, the
+    capsules carried into that frame (the same exact / coal / sampled distances)."""
+    out = np.empty((len(a), len(obstacles)))
+    for j, o in enumerate(obstacles):
+        R, cj = rotations[:, j], centers[:, j]
+        a_l = np.einsum("kji,klj->kli", R, a - cj[:, None])  # R^T (a - c)
+        b_l = np.einsum("kji,klj->kli", R, b - cj[:, None])
+        at_rest = dataclasses.replace(o, center=np.zeros(3), rotation=np.eye(3))
+        out[:, j] = clearance(a_l, b_l, radii, [at_rest])[:, :, 0].min(axis=1)
+    return out
+
+
+def _obstacle_travel(res: Result, obstacles: list[Any]) -> NDArray[np.float64]:
+    """(T, O) bound on how far any point of each obstacle moves within each cycle [m]: the
+    centre's step plus the rotation's angle times the obstacle's bounding radius (0 for a still
+    obstacle)."""
+    c, R = res.obstacle_center, res.obstacle_rotation
+    T = len(res.qdot)
+    if not res.scenario.motions or len(c) < T + 1:
+        return np.zeros((T, len(obstacles)))
+    step = np.linalg.norm(np.diff(c, axis=0), axis=-1)  # (T, O)
+    rel = np.einsum("tokj,tokl->tojl", R[:-1], R[1:])  # R_k^T R_{k+1}
+    cos = np.clip((np.trace(rel, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
+    radius = np.array([float(np.linalg.norm(o.semi_axes)) for o in obstacles])
+    # For a constant twist (taskqp.ConstantVelocity) no point's path within a cycle is longer
+    # than |step| + angle * radius; for other motions the factor 2 allows the twist to change
+    # within a cycle, which a motion sampled at the control rate is assumed not to do by more.
+    return 2.0 * (step + np.arccos(cos) * radius[None])
 
 
 def intervals(t: NDArray[np.float64], bad: NDArray[np.bool_]) -> list[list[float]]:

@@ -204,6 +204,14 @@ class Recorder:
                  columns=rr.Capsules3D.columns(lengths=ln, radii=radii,
                                                translations=a.reshape(-1, 3),
                                                quaternions=quat).partition([L] * len(ka)))
+            if sc.motions:  # moving obstacles: their poses at the same instants
+                n_obs = len(sc.obstacles)
+                cen = res.obstacle_center[ka].reshape(-1, 3)
+                q_o = [_quat_from_matrix(R) for R in res.obstacle_rotation[ka].reshape(-1, 3, 3)]
+                send("world/obstacles", indexes=[rr.TimeColumn("step", sequence=ka),
+                                                 rr.TimeColumn("sim_time", duration=res.t[ka])],
+                     columns=rr.Ellipsoids3D.columns(centers=cen, quaternions=q_o)
+                     .partition([n_obs] * len(ka)))
         # path so far, as a growing strip
         kp = k[k % PATH_EVERY == 0]
         if len(kp):

@@ -3,6 +3,7 @@ timing). Nothing about the controller: its activation zones live in the stack.""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -12,6 +13,7 @@ from numpy.typing import NDArray
 from ..checks import numbers
 from ..errors import ConfigError
 from ..geometry import Hyperquadric, clearance
+from ..motion import Motion
 from ..reference import Reference
 from ..robot import RobotModel
 from ..world import World
@@ -51,6 +53,7 @@ class Scenario:
     q0: NDArray[np.float64]
     reference: Reference
     obstacles: list[Hyperquadric] = field(default_factory=list)
+    motions: dict[str, Motion] = field(default_factory=dict)
     dt: float = 1e-3
     duration: float = 3.0
 
@@ -70,6 +73,16 @@ class Scenario:
         if not isinstance(self.obstacles, (list, tuple)):
             raise ConfigError("obstacles", self.obstacles, "a list of obstacles")
         self.obstacles = World(self.obstacles).shapes  # checks each obstacle and the names
+        if not isinstance(self.motions, dict):
+            raise ConfigError("motions", self.motions, "a dict {obstacle name: motion}")
+        names = {o.name for o in self.obstacles}
+        for name, m in self.motions.items():
+            if name not in names:
+                raise ConfigError("motions", name, "names of obstacles: " + ", ".join(
+                    sorted(names)))
+            if not callable(m):
+                raise ConfigError(f"motions[{name!r}]", m, "a motion: t -> (position, "
+                                  "rotation, linear, angular), e.g. taskqp.constant_velocity")
         self._check_size()
         self._check_limits()
         self._check_start_clear()
@@ -100,10 +113,11 @@ class Scenario:
         if not self.obstacles:
             return
         a, b = self.robot.segments(self.q0)
-        c = clearance(a[None], b[None], self.robot.radii, self.obstacles)[0]  # (L, O)
+        start = self.obstacles_at(0.0)
+        c = clearance(a[None], b[None], self.robot.radii, start)[0]  # (L, O)
         li, oi = np.unravel_index(int(np.argmin(c)), c.shape)
         if c[li, oi] < 0:
-            o = self.obstacles[oi]
+            o = start[oi]
             raise ConfigError(f"obstacle {o.name!r}", tuple(float(v) for v in o.center),
                               f"clear of the arm at q0 (it overlaps "
                               f"{self.robot.capsules[li].name} by {-1e3 * c[li, oi]:.1f} mm)")
@@ -120,6 +134,19 @@ class Scenario:
             raise ConfigError("reference", f"x_d({ts[k]:.2f} s) = {np.round(pts[k], 3).tolist()}",
                               f"points within the arm's reach ({reach:.3f} m from its first "
                               f"joint, {d[k]:.3f} m here)")
+
+    def obstacles_at(self, t: float) -> list[Hyperquadric]:
+        """The obstacles at their poses at time t [s] (their motions applied)."""
+        out = []
+        for o in self.obstacles:
+            m = self.motions.get(o.name)
+            if m is None:
+                out.append(o)
+            else:
+                p, R, _, _ = m(t)
+                out.append(dataclasses.replace(o, center=np.asarray(p, float),
+                                               rotation=np.asarray(R, float)))
+        return out
 
     @property
     def steps(self) -> int:

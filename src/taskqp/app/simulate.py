@@ -45,7 +45,7 @@ def simulate(
     """
     robot = scenario.robot
     T, dt = scenario.steps, scenario.dt
-    world = World(scenario.obstacles)
+    world = World(scenario.obstacles_at(0.0))
     n_obs = len(world)
     ctrl = Controller(stack, robot, world, dt)
     res = Result(
@@ -64,6 +64,8 @@ def simulate(
         degraded=np.zeros(T, dtype=bool),
         guard_correction=np.zeros(T),
         active={c: np.zeros(T, dtype=bool) for c in ctrl.constraint_names},
+        obstacle_center=np.repeat(world.center[None], T + 1, axis=0),
+        obstacle_rotation=np.repeat(world.rotation[None], T + 1, axis=0),
     )
     bar = Progress(T, "simulate", enabled=progress)
     done = T
@@ -77,6 +79,7 @@ def simulate(
         res.interrupted = True
         T = done
     # the last sample: positions and distances at q_T, no command
+    _move(world, scenario, T * dt, res, T)
     last = CycleState(robot, world, dt)
     last.begin(res.q[T], T * dt, res.qdot[T - 1] if T else np.zeros(robot.nv), res.q[0])
     x_d, _ = scenario.reference(T * dt)
@@ -92,6 +95,16 @@ def simulate(
     return res
 
 
+def _move(world: World, scenario: Scenario, t: float, res: Result, k: int) -> None:
+    """Every moving obstacle to its pose and twist at t; sample k of the result records the
+    poses."""
+    for name, m in scenario.motions.items():
+        p, R, v, w = m(t)
+        world.set_pose(name, p, R, linear=v, angular=w)
+    if scenario.motions:
+        res.obstacle_center[k], res.obstacle_rotation[k] = world.center, world.rotation
+
+
 def _loop(res: Result, ctrl: Controller, scenario: Scenario,
           on_chunk: Callable[[Result, int, int], None] | None, chunk: int, bar: Progress,
           should_stop: Callable[[], bool] | None) -> int:
@@ -102,11 +115,14 @@ def _loop(res: Result, ctrl: Controller, scenario: Scenario,
     model = scenario.robot.model
     reference = scenario.reference
     active = res.active
+    world = ctrl.world
     q = scenario.q0.copy()
     res.q[0] = q
     for k in range(T):
         if should_stop is not None and should_stop():
             return k
+        if scenario.motions:  # the obstacles where they are now, as a user's loop would
+            _move(world, scenario, k * dt, res, k)
         step = ctrl.step(q, k * dt, reference)
         res.cycle_time[k] = step.time
         res.solve_time[k] = step.solve_time
