@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -19,7 +20,9 @@ from taskqp.tasks import (
     AdaptiveGain,
     Damping,
     DynamicRepulsion,
+    FramePoseTask,
     LinkAvoidance,
+    OrientationTask,
     Posture,
     Task,
     Tracking,
@@ -64,6 +67,13 @@ CASES = {
     "Posture(initial)": lambda: Posture(target="initial"),
     "Posture(explicit)": lambda: Posture(target=[0.1] * 7),
     "ElbowHeight (examples/custom_task.py)": _example_task,
+    "FramePoseTask(initial)": lambda: FramePoseTask(position_gain=5.0),
+    "FramePoseTask(explicit)": lambda: FramePoseTask(
+        frame="iiwa_link_4", target=pin.SE3(pin.exp3(np.array([0.3, -0.2, 0.5])),
+                                            np.array([0.1, 0.2, 0.5]))),
+    "OrientationTask(initial)": lambda: OrientationTask(),
+    "OrientationTask(explicit)": lambda: OrientationTask(target=pin.exp3(np.array([1.0, 0.5,
+                                                                                 -0.3]))),
     "PlainTask": lambda: PlainTask((0.1, 0.2, 0.5)),
 }
 #: tasks with no error of their own (a velocity task): their Jacobian is checked where its

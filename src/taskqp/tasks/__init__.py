@@ -1,6 +1,7 @@
 """Tasks: least-squares objectives on the joint velocity (one module each)."""
 
 from .base import Task, TaskTerm
+from .frame_pose import FramePoseTask, OrientationTask
 from .link_avoidance import LinkAvoidance
 from .posture import Damping, Posture
 from .repulsion import DynamicRepulsion
@@ -11,7 +12,9 @@ __all__ = [
     "constant_gain",
     "Damping",
     "DynamicRepulsion",
+    "FramePoseTask",
     "LinkAvoidance",
+    "OrientationTask",
     "Posture",
     "Task",
     "TaskTerm",
