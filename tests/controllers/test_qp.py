@@ -40,9 +40,11 @@ def test_lower_level_never_degrades_upper_level(paper):
     """Strict priorities: the posture level changes q_dot but not the tracking residual."""
     track = Tracking(gain=constant_gain(5.0))
     cons = [PseudoDistance(activation=1e6, bound=-0.5), JointVelocityLimits(scale=0.2)]
-    one = QPController([[track]], cons, make_backend("proxqp"))
+    # DAQP (the default): proxsuite's cold, iteration-capped lower-level solves can stop
+    # short on these vertex optima (docs/benchmarks.md, case 2b), which is not what this tests
+    one = QPController([[track]], cons, make_backend("daqp"))
     two = QPController([[track], [Posture(target="center", gain=5.0)]], cons,
-                       make_backend("proxqp"))
+                       make_backend("daqp"))
     for f in _frames(paper):
         q1, q2 = one.solve(f).qdot, two.solve(f).qdot
         r1 = np.linalg.norm(f.J_ee @ q1 - track.compute(f).b)
@@ -122,3 +124,24 @@ def test_a_programming_error_in_a_solver_is_not_taken_for_infeasibility(paper):
     qp = QPController([[Tracking()]], [JointVelocityLimits()], Buggy())
     with pytest.raises(TypeError, match="a bug"):
         qp.solve(_frames(paper, 1)[0])
+
+
+def test_a_middle_level_leaves_the_level_below_feasible(paper):
+    """A level whose solution the shortcut accepts within relax (absolute) must leave z = 0
+    feasible for the level below: the lower rows are widened by relax in the rows' own units,
+    as the shortcut checks them. (Widened after normalising, rows that barely reach the null
+    space were stricter than the shortcut, and 59 cycles of this run were degraded.)"""
+    import dataclasses
+
+    import taskqp
+    from taskqp.constraints import JointAccelerationLimits, JointPositionLimits
+    from taskqp.tasks import AdaptiveGain, OrientationTask
+
+    sc = dataclasses.replace(paper, obstacles=paper.obstacles[:2])
+    st = taskqp.Stack(
+        levels=[[Tracking(gain=AdaptiveGain(k=(400, 400, 400), k0=(50, 50, 50))),
+                 Damping(weight=1e-3)], [OrientationTask(gain=20.0)], [Posture(target="initial")]],
+        constraints=[PseudoDistance(bound=0.2), JointPositionLimits(), JointVelocityLimits(),
+                     JointAccelerationLimits(a_max=50.0)])
+    m = taskqp.simulate(sc, st).metrics
+    assert m["degraded_cycles"] == 0 and m["infeasible_cycles"] == 0

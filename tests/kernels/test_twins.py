@@ -68,11 +68,20 @@ def test_pairs(seed, n_obs, L):
     center, rotation, aligned, H, expo, quadric = _obstacles(rng, n_obs, L)
     got = segment._pairs(a, b, center, rotation, aligned, H, 1.0 / H**2, expo, quadric, 20, 5)
     want = twins.pairs(a, b, center, rotation, H, expo, quadric, 20, 5)
-    # S at the minimiser is flat in lambda: tight; lambda, the point and grad S (steep for high
-    # exponents) carry the Newton iteration's last rounding
+    # S at the minimiser is flat in lambda: tight. lambda carries the Newton iteration's last
+    # rounding, and grad S is steep in it for high exponents, so the point and the gradient
+    # are held to the twin's formulas at the kernel's own lambda
     close(got[0], want[0], 1e-9)
-    for x, y in zip(got[1:], want[1:], strict=True):
-        close(x, y, 1e-5)
+    close(got[1], want[1], 1e-5)
+    close(got[4], want[4], 1e-9)
+    for li in range(L):
+        for o in range(n_obs):
+            t = got[1][li, o]
+            p = a[li] + t * (b[li] - a[li])
+            close(got[2][li, o], p, 1e-9)
+            u = rotation[o].T @ (p - center[o])
+            _, g = twins.value(u, H[li, o], np.ones(3) if quadric[o] else expo[o])
+            close(got[3][li, o], rotation[o] @ g, 1e-7)
 
 
 @EX

@@ -211,7 +211,8 @@ def lower_rows(G, h, Z, qdot, lb, ub, relax):
     u = np.concatenate([h - G @ qdot, ub - qdot, qdot - lb])
     n = np.linalg.norm(C, axis=1)
     keep = n * n > 1e-18
-    return C[keep] / n[keep, None], u[keep] / n[keep] + relax
+    n, u = n[keep], u[keep]
+    return C[keep] / n[:, None], np.where(n >= 1.0, u / n + relax, (u + relax) / n)
 
 
 # -- controllers/projection.py --------------------------------------------------------------

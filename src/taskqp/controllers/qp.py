@@ -382,7 +382,10 @@ def _lower_rows(G, h, Z, qdot, lb, ub, relax):
         norm = math.sqrt(norm2)
         for j in range(k):
             C[rows, j] /= norm
-        u[rows] = ui / norm + relax
+        # widened by relax in the rows' own units (as _inside checks a closed-form level) or,
+        # for a row longer than 1, by relax after normalising (a solver's tolerance scales
+        # with the row)
+        u[rows] = ui / norm + relax if norm >= 1.0 else (ui + relax) / norm
         rows += 1
     return C[:rows], u[:rows]
 
