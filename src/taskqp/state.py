@@ -79,7 +79,7 @@ class CycleState:
         self._rates: NDArray[np.float64] | None = None
         self._still: NDArray[np.float64] | None = None
         self._ee_pd: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
-        self._frames: dict[tuple[int, int], Any] = {}
+        self._frames: dict[tuple[int, int], Any] = {}  # frame Jacobians (key 0, 1), placements (-1)
         self._memo: dict[int, Any] = {}
 
     # -- the controller's side --------------------------------------------------------------
@@ -198,13 +198,16 @@ class CycleState:
         return self._J_b
 
     def frame_placement(self, name: str) -> pin.SE3:
-        """World placement of the model frame ``name`` (a copy)."""
+        """World placement of the model frame ``name``. Cached for the cycle."""
         fid = self.robot.frame_id(name)
-        if not self._kin:
-            self._kinematics()
-        data = self.robot.data
-        return data.oMi[self.robot.model.frames[fid].parentJoint] * \
-            self.robot.model.frames[fid].placement
+        key = (fid, -1)
+        M = self._frames.get(key)
+        if M is None:
+            if not self._kin:
+                self._kinematics()
+            frame = self.robot.model.frames[fid]
+            M = self._frames[key] = self.robot.data.oMi[frame.parentJoint] * frame.placement
+        return M
 
     def frame_jacobian(self, name: str, world_aligned: bool = True) -> NDArray[np.float64]:
         """(6, nv) Jacobian of frame ``name``, linear rows first: in the world-aligned frame at

@@ -19,6 +19,8 @@ from .checks import numbers
 from .errors import ConfigError
 from .geometry.hyperquadric import Hyperquadric
 
+_EYE = np.eye(3)
+
 
 def _rotation(field: str, value: ArrayLike) -> NDArray[np.float64]:
     R = numbers(field, value, (3, 3))
@@ -36,7 +38,6 @@ class World:
         aligned: (O,) whether an obstacle's frame is the world's (the kernels skip rotations).
         linear: (O, 3) linear velocity of each centre [m/s].
         angular: (O, 3) angular velocity of each obstacle in the world frame [rad/s].
-        version: incremented by every :meth:`set_pose`.
         moving: whether any obstacle has a non-zero twist (the barriers then add dS/dt).
     """
 
@@ -60,7 +61,6 @@ class World:
         self.aligned = np.ones(n_obs, dtype=np.bool_)
         self.linear = np.zeros((n_obs, 3))
         self.angular = np.zeros((n_obs, 3))
-        self.version = 0
         self.moving = False  # whether any obstacle has a non-zero twist
         for i, o in enumerate(obstacles):
             self._write(i, o.center, o.rotation)
@@ -122,13 +122,4 @@ class World:
         self.center[i] = p
         if R is not None:
             self.rotation[i] = R
-            self.aligned[i] = bool(np.all(R == np.eye(3)))
-        self.version += 1
-
-    def copy(self) -> World:
-        """An independent world with the same shapes, poses and twists."""
-        w = World(self._shapes)
-        w.center[:], w.rotation[:], w.aligned[:] = self.center, self.rotation, self.aligned
-        w.linear[:], w.angular[:] = self.linear, self.angular
-        w.moving = self.moving
-        return w
+            self.aligned[i] = bool(np.all(R == _EYE))

@@ -83,7 +83,9 @@ class FramePoseTask(Task):
         return self.frame or state.robot.ee_frame
 
     def _relative(self, state: CycleState) -> pin.SE3:
-        return _target_pose(self, state).actInv(state.frame_placement(self._frame_name(state)))
+        """T*^-1 T, once a cycle (the error and the Jacobian both use it)."""
+        return state.memo(self, lambda s: _target_pose(self, s).actInv(
+            s.frame_placement(self._frame_name(s))))
 
     def compute_error(self, state: CycleState) -> NDArray[np.float64]:
         """log6(T*^-1 T) (6,): [m] then [rad], in the frame."""
@@ -133,6 +135,10 @@ class OrientationTask(Task):
         return self.frame or state.robot.ee_frame
 
     def _relative(self, state: CycleState) -> NDArray[np.float64]:
+        """R*^T R, once a cycle (the error and the Jacobian both use it)."""
+        return state.memo(self, self._compute_relative)
+
+    def _compute_relative(self, state: CycleState) -> NDArray[np.float64]:
         R_t = self._R if self._R is not None else _target_pose(self, state).rotation
         return R_t.T @ state.frame_placement(self._frame_name(state)).rotation
 
