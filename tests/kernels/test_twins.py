@@ -307,6 +307,63 @@ def test_circle(seed, constant):
         close(g, w)
 
 
+# -- geometry/convex.py ------------------------------------------------------------------------
+def _hyperquadric(rng):
+    """Semi-axes and doubled exponents across the range taskqp accepts (log-uniform)."""
+    h = rng.uniform(0.02, 0.4, 3)
+    e = 10.0 ** rng.uniform(0.0, 2.0, 3)
+    if rng.random() < 0.3:
+        e[:] = e[0]
+    return h, 2.0 * e
+
+
+@EX
+@given(seed=seeds)
+def test_convex_scalar_solves(seed):
+    from taskqp.geometry import convex
+
+    rng = np.random.default_rng(seed)
+    h, k, q = (float(x) for x in (rng.uniform(0.01, 1), 10.0 ** rng.uniform(-6, 3),
+                                  rng.uniform(1, 400)))
+    p = float(rng.uniform(0, 2) * (h + k))
+    close(convex._coordinate(p, h, k, q), twins.convex_coordinate(p, h, k, q), 1e-12)
+    _, e2 = _hyperquadric(rng)
+    w = rng.uniform(0, 1, 3) ** rng.uniform(1, 20) * rng.uniform(0.1, 3)
+    close(convex._surface_scale(w, e2), twins.convex_surface_scale(w, e2), 1e-12)
+    x = rng.normal(0, 0.3, 3)
+    close(convex._level(x, h * np.ones(3), e2), twins.convex_level(x, h * np.ones(3), e2))
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=seeds)
+def test_convex_projection_and_segments(seed):
+    from taskqp.geometry import convex
+
+    rng = np.random.default_rng(seed)
+    h, e2 = _hyperquadric(rng)
+    p = rng.normal(0, 0.4, 3)
+    if convex._level(p, h, e2) > 0:
+        got = np.empty(3)
+        convex._project(p, h, e2, got, np.nan)
+        close(got, twins.convex_project(p, h, e2), 1e-7)
+    a = rng.normal(0, 0.3, (6, 3))
+    b = a + rng.normal(0, 0.2, (6, 3))
+    a[0] = rng.normal(0, 0.2 * h.min(), 3)  # one inside
+    b[1] = a[1]  # one of zero length
+    radii, center = rng.uniform(0, 0.05, 6), rng.normal(size=3)
+    rot = np.ascontiguousarray(Rotation.random(random_state=rng.integers(2**31)).as_matrix())
+    a, b = center + a @ rot.T, center + b @ rot.T
+    val, gap = np.empty(6), np.empty(6)
+    convex._capsule_clearances(a, b, radii, center, rot, h, e2, 1e-9, 64, val, gap)
+    want = twins.convex_capsule_clearances(a, b, radii, center, rot, h, e2)
+    # where the axis meets the set both say so (<= -r); the depth they then report is the
+    # radial depth of the point of least F, which is not unique where F is flat inside
+    inside = want < -radii
+    assert np.all(val[inside] <= -radii[inside])
+    close(val[~inside], want[~inside], 1e-6)
+    assert np.all(gap <= 1e-9)
+
+
 TESTED = {
     "segment._value", "segment._slope", "segment._minimiser", "segment._local",
     "segment._world", "segment._pairs", "segment._points", "state._points_and_jacobians",
@@ -315,7 +372,9 @@ TESTED = {
     "joint_position_limit._position_box", "joint_acceleration_limit._acceleration_box",
     "qp._combine_boxes", "qp._binding", "qp._normal_equations", "qp._finite_rows", "qp._inside",
     "qp._lower_level", "qp._lower_rows", "projection._project", "guard._bounds", "guard._apply",
-    "reference._circle", "state._pair_rates",
+    "reference._circle", "state._pair_rates", "convex._coordinate", "convex._surface_scale",
+    "convex._project", "convex._level", "convex._segment_distance",
+    "convex._capsule_clearances",
 }
 
 

@@ -258,3 +258,87 @@ def circle(t, center, radius, period, theta0, constant):
     th, w = theta0 + 2 * np.pi * s, 2 * np.pi * ds / period
     return (center + radius * np.array([np.cos(th), np.sin(th), 0.0]),
             radius * w * np.array([-np.sin(th), np.cos(th), 0.0]))
+
+
+# -- geometry/convex.py ------------------------------------------------------------------------
+# The same equations solved by scipy's root finders and scalar minimiser instead of the
+# kernels' hand-written Newton and bisection loops.
+def convex_coordinate(p, h, k, q):
+    """u in [0, 1) with h u + k u^q = p, or 2.0 where that u would be 1 or more."""
+    from scipy.optimize import brentq
+
+    if p <= 0:
+        return 0.0
+    if k <= 0:
+        return p / h if p / h < 1 else 2.0
+    if h + k <= p:
+        return 2.0
+    return brentq(lambda u: h * u + k * u**q - p, 0.0, 1.0, xtol=1e-300, rtol=1e-15)
+
+
+def convex_surface_scale(w, e2):
+    """t with sum t^(2e) w = 1, as a root in z = log t of log sum exp(2e z + log w)."""
+    from scipy.optimize import brentq
+    from scipy.special import logsumexp
+
+    m = w > 0
+    lw, e = np.log(w[m]), e2[m]
+    ends = sorted([-logsumexp(lw) / e.min(), -logsumexp(lw) / e.max()])
+    f = lambda z: logsumexp(e * z + lw)  # noqa: E731
+    if f(ends[0]) * f(ends[1]) > 0:
+        return float(np.exp(ends[0]))
+    return float(np.exp(brentq(f, ends[0] - 1e-12, ends[1] + 1e-12, xtol=1e-15)))
+
+
+def convex_project(p, h, e2):
+    """The Lagrange point of {F <= 1} nearest p, x - p + mu grad F = 0, scaled onto F = 1."""
+    from scipy.optimize import brentq
+
+    a = np.abs(p)
+
+    def us(s):
+        return np.array([convex_coordinate(a[i], h[i], e2[i] * np.exp(s) / h[i], e2[i] - 1)
+                         for i in range(3)])
+
+    def F(s):
+        return np.sum(np.minimum(us(s), 1.0) ** e2) - 1.0
+
+    hi = np.log(np.max(3 * a * h / e2))
+    s = brentq(F, hi - 41.5, hi, xtol=1e-14) if F(hi - 41.5) > 0 else hi - 41.5
+    u = np.minimum(us(s), 1.0)
+    t = convex_surface_scale(u**e2, e2)
+    return np.sign(p) * t * u * h
+
+
+def convex_level(x, h, e2):
+    return float(np.sum(np.abs(x / h) ** e2) - 1.0)
+
+
+def convex_segment_distance(A, B, h, e2):
+    """Distance from A -> B to {F <= 1} (minus the radial depth of the deepest point in F when
+    the segment meets it), by a bounded scalar minimisation over lambda."""
+    from scipy.optimize import minimize_scalar
+
+    U = B - A
+    F = lambda lam: convex_level(A + lam * U, h, e2)  # noqa: E731
+    deepest = minimize_scalar(F, bounds=(0, 1), method="bounded", options={"xatol": 1e-12}).x
+    deepest = min([0.0, 1.0, deepest], key=F)
+    P = A + deepest * U
+    if F(deepest) <= 0:
+        w = np.abs(P / h) ** e2
+        if w.sum() == 0:
+            return -float(h.min())
+        return -(convex_surface_scale(w, e2) - 1.0) * float(np.linalg.norm(P))
+
+    def dist(lam):
+        x = A + lam * U
+        return float(np.linalg.norm(x - convex_project(x, h, e2)))
+
+    best = minimize_scalar(dist, bounds=(0, 1), method="bounded", options={"xatol": 1e-10})
+    return min(best.fun, dist(0.0), dist(1.0))
+
+
+def convex_capsule_clearances(a, b, radii, center, rotation, h, e2):
+    A, B = (a - center) @ rotation, (b - center) @ rotation
+    return np.array([convex_segment_distance(A[k], B[k], h, e2) - radii[k]
+                     for k in range(len(a))])

@@ -77,7 +77,7 @@ def _moving_clearance(a: NDArray[np.float64], b: NDArray[np.float64],
                       ) -> NDArray[np.float64]:
     """(K, O) clearance of capsules a, b (K, L, 3) to obstacles whose pose differs per sample
     (centers (K, O, 3), rotations (K, O, 3, 3)): each obstacle at rest in its own frame, the
-    capsules carried into that frame (the same exact / coal / sampled distances)."""
+    capsules carried into that frame (the same closed-form / certified distances)."""
     out = np.empty((len(a), len(obstacles)))
     for j, o in enumerate(obstacles):
         R, cj = rotations[:, j], centers[:, j]

@@ -1,7 +1,8 @@
 """Obstacle geometry: hyperquadrics, pseudo-distance over link segments, Euclidean clearance."""
 
-from .clearance import clearance, surface_pitch
+from .clearance import clearance
+from .convex import capsule_clearance
 from .hyperquadric import Hyperquadric
 from .segment import PairField, PairState
 
-__all__ = ["Hyperquadric", "PairField", "PairState", "clearance", "surface_pitch"]
+__all__ = ["Hyperquadric", "PairField", "PairState", "capsule_clearance", "clearance"]
