@@ -131,7 +131,7 @@ BAD_SCENARIOS = {
                     ["reference", "reach"]),
     "bad_radius": ("obstacles=[taskqp.sphere('s', (1, 1, 1), -0.1)]", ["radius", "-0.1"]),
     "bad_exponent": ("obstacles=[taskqp.Hyperquadric('h', (1, 1, 1), (0.1, 0.1, 0.1), "
-                     "exponents=(0.5, 1, 1))]", ["exponents", ">= 1"]),
+                     "exponents=(0.5, 1, 1))]", ["exponents", "in [1, 10000]"]),
     "bad_robot": (None, ["robot", "'kuka_fantasy'", "panda"]),
 }
 

@@ -23,7 +23,9 @@ def test_rows_only_for_pairs_inside_activation(state):
     c2 = PseudoDistance(activation=1e6, max_pairs=5)
     G2, h2 = c2.rows(state)
     assert G2.shape == (5, 7)  # the nearest five pairs
-    assert np.allclose(np.sort(h2), gamma / state.dt * (np.sort(S.ravel())[:5] - c2.bound))
+    near = np.argsort(S.ravel())[:5]  # the default: each pair's bound for a 5 mm margin
+    want = S.ravel()[near] - c2.pair_bounds(state.field).ravel()[near]
+    assert np.allclose(np.sort(h2), np.sort(gamma / state.dt * want))
 
 
 def test_the_fused_rows_are_the_barrier_bases_rows(paper):

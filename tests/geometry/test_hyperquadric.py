@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from taskqp.errors import ConfigError
@@ -45,6 +45,8 @@ def test_sphere_is_eq2():
 @given(hyperquadrics, st.tuples(coord, coord, coord), st.floats(0.0, 0.1))
 def test_gradient_matches_finite_differences(o, x, r):
     x = np.array(x)
+    # S = F^(1/e_max) - 1 has a kink at the centre when the exponents differ (like |u| there)
+    assume(np.linalg.norm(x - o.center) > 1e-4)
     g = o.gradient(x, r)
     h = 1e-6
     fd = np.array([(o.pseudo_distance(x + h * e, r) - o.pseudo_distance(x - h * e, r)) / (2 * h)

@@ -161,12 +161,13 @@ def test_barriers_and_rows(seed, L, n_obs, max_pairs, nv):
     J_a, J_b = rng.normal(size=(L, 3, nv)), rng.normal(size=(L, 3, nv))
     J_a[0] = J_b[0] = 0.0  # a link no joint moves: its rows are dropped
     rates = rng.normal(size=(L, n_obs))
-    got = pd._barriers(S, lam, grad, J_a, J_b, rates, 3.0, max_pairs, 0.2)
-    want = twins.barriers(S, lam, grad, J_a, J_b, rates, 3.0, max_pairs, 0.2)
+    bound = rng.uniform(0.0, 0.5, (L, n_obs))
+    got = pd._barriers(S, lam, grad, J_a, J_b, rates, 3.0, max_pairs, bound)
+    want = twins.barriers(S, lam, grad, J_a, J_b, rates, 3.0, max_pairs, bound)
     for g, w in zip(got, want, strict=True):
         close(g, w)
-    got = pd._rows(S, lam, grad, J_a, J_b, rates, 3.0, max_pairs, 0.2, 50.0)
-    want = twins.rows(S, lam, grad, J_a, J_b, rates, 3.0, max_pairs, 0.2, 50.0)
+    got = pd._rows(S, lam, grad, J_a, J_b, rates, 3.0, max_pairs, bound, 50.0)
+    want = twins.rows(S, lam, grad, J_a, J_b, rates, 3.0, max_pairs, bound, 50.0)
     close(got[0], want[0])
     close(got[1], want[1])
 

@@ -12,18 +12,24 @@ BIG = 1e20
 
 # -- geometry/segment.py ----------------------------------------------------------------------
 def value(u, h, e):
-    """S and dS/du of eq. 1 at u (3,) in the obstacle frame."""
+    """S = F^(1/e_max) - 1 and dS/du at u (3,) in the obstacle frame (F: eq. 1's sum)."""
     s = u / h
-    S = np.sum(np.abs(s) ** (2 * e)) - 1.0
-    return S, 2 * e * np.abs(s) ** (2 * e - 1) * np.sign(s) / h
+    F = np.sum(np.abs(s) ** (2 * e))
+    dF = 2 * e * np.abs(s) ** (2 * e - 1) * np.sign(s) / h
+    m = e.max()
+    return F ** (1 / m) - 1.0, F ** (1 / m - 1) * dF / m
 
 
 def slope(N, U, lam, h, e):
-    """dS/dlambda and d2S/dlambda2 along N + lambda U."""
+    """dF/dlambda and d2F/dlambda2 along N + lambda U, divided by the largest term's factor."""
     s, v = (N + lam * U) / h, U / h
     e2 = 2 * e
-    return (np.sum(e2 * np.abs(s) ** (e2 - 1) * np.sign(s) * v),
-            np.sum(e2 * (e2 - 1) * np.abs(s) ** (e2 - 2) * v * v))
+    with np.errstate(divide="ignore"):
+        la = np.log(np.abs(s))
+    logs = np.concatenate([(e2 - 1) * la, np.where(e2 == 2, 0.0, (e2 - 2) * la)])
+    c = np.exp(np.max(logs[np.isfinite(logs)]) if np.isfinite(logs).any() else 0.0)
+    return (np.sum(e2 * np.abs(s) ** (e2 - 1) * np.sign(s) * v) / c,
+            np.sum(e2 * (e2 - 1) * np.abs(s) ** (e2 - 2) * v * v) / c)
 
 
 def minimiser(N, U, h, e, bisection_steps, newton_steps):
@@ -75,9 +81,11 @@ def points(x, center, rotation, h_link, expo):
     u = np.einsum("pok,okj->poj", x[:, None, :] - center[None], rotation)  # R^T (x - c)
     s = u / h_link[None]
     e = expo[None]
-    S = np.sum(np.abs(s) ** (2 * e), axis=-1) - 1.0
-    g_local = 2 * e * np.abs(s) ** (2 * e - 1) * np.sign(s) / h_link[None]
-    return S, np.einsum("oij,poj->poi", rotation, g_local)
+    m = expo.max(axis=1)[None]  # (1, O)
+    F = np.sum(np.abs(s) ** (2 * e), axis=-1)
+    dF = 2 * e * np.abs(s) ** (2 * e - 1) * np.sign(s) / h_link[None]
+    g_local = (F ** (1 / m - 1) / m)[..., None] * dF
+    return F ** (1 / m) - 1.0, np.einsum("oij,poj->poi", rotation, g_local)
 
 
 # -- state.py -----------------------------------------------------------------------------------
@@ -141,7 +149,7 @@ def barriers(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound):
     Jp = (1 - t) * J_a[li] + t * J_b[li]  # (k, 3, nv)
     J = np.einsum("kc,kcn->kn", grad[li, oi], Jp)
     keep = np.sum(J * J, axis=1) > 1e-24
-    return (S[li, oi] - bound)[keep], J[keep], rates[li, oi][keep]
+    return (S[li, oi] - bound[li, oi])[keep], J[keep], rates[li, oi][keep]
 
 
 def rows(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound, rate):

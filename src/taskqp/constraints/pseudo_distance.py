@@ -1,7 +1,9 @@
 """Pseudo-distance constraint -S(q) + d^2 <= 0 for every link-obstacle pair (eq. 11).
 
-Each cycle the constraint is the discrete-time barrier (constraints.base.Barrier) on
-h = S - d^2:
+d^2 is either the paper's one bound on S for every pair (``bound``) or, by default, the bound of
+each pair that keeps a ``margin`` in metres between the link's surface and the obstacle's
+(geometry.segment.PairField.margin_bounds, docs/geometry.md). Each cycle the constraint is the
+discrete-time barrier (constraints.base.Barrier) on h = S - d^2:
 
     -dS/dq q_dot <= (gamma / dt) (S - d^2),    gamma = min(1, gain * dt),
 
@@ -22,7 +24,10 @@ from ..errors import ConfigError
 from ..kernels import kernel
 from .base import Barrier
 
+DEFAULT_MARGIN = 0.005  # [m] beyond the link's radius
+
 if TYPE_CHECKING:
+    from ..geometry import PairField
     from ..state import CycleState
 
 
@@ -31,7 +36,11 @@ class PseudoDistance(Barrier):
     """Keep every link at pseudo-distance S >= ``bound`` from every obstacle (eq. 11).
 
     Attributes:
-        bound: d^2 of eq. 11, the smallest S allowed (0 is contact).
+        margin: the clearance [m] to keep between every link's surface and every obstacle's
+            (default 0.005 when ``bound`` is not given); each pair gets the S bound that
+            guarantees it for its shape and link radius.
+        bound: instead of a margin, one bound on S for every pair (eq. 11's d^2; 0 is
+            contact). The paper's stacks use 0.2 (5.73 mm for its spheres and links).
         activation: pairs with S below this get a row; farther pairs never reach the QP.
         gain: barrier rate [1/s]; gamma = min(1, gain * dt).
         max_pairs: most rows per cycle (the nearest pairs).
@@ -40,7 +49,8 @@ class PseudoDistance(Barrier):
             static barrier (the obstacle's motion unknown to it).
     """
 
-    bound: float = 0.2
+    margin: float | None = None
+    bound: float | None = None
     activation: float = 3.0
     gain: float = 50.0
     max_pairs: int = 8
@@ -48,12 +58,35 @@ class PseudoDistance(Barrier):
     trusted = True
 
     def __post_init__(self) -> None:
-        bound = real("PseudoDistance.bound", self.bound, "a finite S")
-        real("PseudoDistance.activation", self.activation, f"an S above bound = {bound}",
-             gt=bound, finite=False)
+        if self.bound is not None and self.margin is not None:
+            raise ConfigError("PseudoDistance.margin", self.margin,
+                              f"not set while bound = {self.bound!r} is (one of them: a margin "
+                              "in metres, or one bound on S)")
+        if self.bound is not None:
+            bound = real("PseudoDistance.bound", self.bound, "a finite S")
+            real("PseudoDistance.activation", self.activation, f"an S above bound = {bound}",
+                 gt=bound, finite=False)
+        else:
+            real("PseudoDistance.margin", DEFAULT_MARGIN if self.margin is None else self.margin,
+                 "a clearance >= 0 in metres", ge=0.0)
+            real("PseudoDistance.activation", self.activation, "an S above 0", gt=0.0,
+                 finite=False)
         real("PseudoDistance.gain", self.gain, "a positive rate [1/s]", gt=0.0, finite=False)
         if not (isinstance(self.max_pairs, (int, np.integer)) and self.max_pairs >= 1):
             raise ConfigError("PseudoDistance.max_pairs", self.max_pairs, "an integer >= 1")
+
+    def pair_bounds(self, field: PairField) -> NDArray[np.float64]:
+        """(L, O) the S bound of every pair (made once per field and setting)."""
+        if self.bound is not None:
+            return field.uniform_bounds(float(self.bound))
+        margin = DEFAULT_MARGIN if self.margin is None else float(self.margin)
+        out = field.margin_bounds(margin)
+        if out.size and float(out.max()) >= self.activation:
+            raise ConfigError("PseudoDistance.margin", margin,
+                              f"a margin whose S bound (up to {float(out.max()):.3g}) is below "
+                              f"activation = {self.activation}: lower the margin or raise "
+                              "the activation")
+        return out
 
     @property
     def activation_zone(self) -> float:
@@ -69,21 +102,21 @@ class PseudoDistance(Barrier):
         pairs = state.pairs
         return _barriers(pairs.S, pairs.lam, pairs.grad, state.J_a, state.J_b,
                          self._rates(state), float(self.activation), int(self.max_pairs),
-                         float(self.bound))
+                         self.pair_bounds(state.field))
 
     def rows(self, state: CycleState) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The barrier rows of :meth:`compute_barrier` in one kernel (the hot path): the same
         -dh/dq q_dot <= rate h + dh/dt as the base's generic rows, at the base's rate."""
         pairs = state.pairs
         return _rows(pairs.S, pairs.lam, pairs.grad, state.J_a, state.J_b, self._rates(state),
-                     float(self.activation), int(self.max_pairs), float(self.bound),
+                     float(self.activation), int(self.max_pairs), self.pair_bounds(state.field),
                      self.rate(state.dt))
 
 
 @kernel
 def _barriers(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound):
-    """h (k,) = S - bound, dh/dq (k, nv) and dh/dt (k,) (from ``rates`` (L, O)) of every pair
-    with S < activation (the nearest max_pairs)."""
+    """h (k,) = S - bound (bound (L, O): each pair's), dh/dq (k, nv) and dh/dt (k,) (from
+    ``rates`` (L, O)) of every pair with S < activation (the nearest max_pairs)."""
     L, n_obs = S.shape
     nv = J_a.shape[2]
     cand = np.empty(L * n_obs, dtype=np.int64)
@@ -115,7 +148,7 @@ def _barriers(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound):
         # a link no joint moves (a robot's base) cannot change its S: its row would only
         # make the QP infeasible
         if norm2 > 1e-24:
-            h[m] = S[li, oi] - bound  # eq. 11: h = S - d^2
+            h[m] = S[li, oi] - bound[li, oi]  # eq. 11: h = S - d^2
             h_t[m] = rates[li, oi]
             m += 1
     return h[:m], J[:m], h_t[:m]

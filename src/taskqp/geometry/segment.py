@@ -7,8 +7,9 @@ and U = B_i - A_i in the obstacle frame (eq. 4, with U read as B_i - A_i). For a
     lambda* = -(U^T W N) / (U^T W U),   W = diag(1/h^2),
 
 clamped to [0, 1] (eqs. 7-8: lambda* <= 0 gives A_i, lambda* >= 1 gives B_i). For higher
-exponents S(lambda) is still convex (a sum of |affine|^(2k), 2k >= 2), so dS/dlambda is monotone
-and a vectorised bisection on its sign, finished by Newton steps, finds the minimiser.
+exponents F(lambda), eq. 1's sum, is still convex (a sum of |affine|^(2k), 2k >= 2), so its
+slope is monotone and a bisection on its sign, finished by Newton steps, finds the minimiser;
+S = F^(1/e_max) - 1 (geometry.hyperquadric) has the same one.
 
 The closest point's gradient ``grad`` is dS/dx there; by the envelope theorem the derivative of
 the segment minimum with respect to the joints is grad^T J_p, with J_p the Jacobian of the
@@ -17,6 +18,7 @@ material point at lambda* (lambda* held fixed).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -88,6 +90,50 @@ class PairField:
             self.quadric = np.array([o.is_quadric for o in shapes])
         self.H = np.ascontiguousarray(self.H, dtype=np.float64)  # (L, O, 3) for the kernels
         self.W = 1.0 / self.H**2  # (L, O, 3): the quadric weights of eq. 2
+        self._bounds: dict[tuple[str, float], NDArray[np.float64]] = {}
+
+    # -- margins --------------------------------------------------------------------------
+    def margin_bounds(self, margin: float) -> NDArray[np.float64]:
+        """(L, O) the S below which no pair may go for its link's surface to stay ``margin``
+        [m] clear of the obstacle's (computed once per margin; docs/geometry.md).
+
+        For an obstacle Omega containing the ball of radius h_min about its centre (every
+        hyperquadric with exponents >= 1 does), the scaled copy c + s (Omega - c) contains the
+        Minkowski sum of Omega and the ball of radius (s - 1) h_min. With S = F^(1/e_max) - 1,
+        the set S <= c of the inflated shape contains its copy scaled by sqrt(1 + c), and the
+        inflated shape is Omega scaled by k = 1 + r / h_min ("scaled") or contains Omega and
+        the ball h_min + r ("axes"). S >= c therefore keeps the axis r + margin away when
+
+            scaled:  k sqrt(1 + c) = 1 + (r + margin) / h_min
+            axes:    sqrt(1 + c) = 1 + (r + margin) / (h_min + r)   (spheres: exact, below)
+
+        For a sphere either gives ((R_s + margin) / R_s)^2 - 1, exact: S = c there is a
+        clearance of exactly ``margin``."""
+        return self._cached(("margin", float(margin)), lambda: self._margin_bounds(margin))
+
+    def uniform_bounds(self, bound: float) -> NDArray[np.float64]:
+        """(L, O) filled with ``bound``: one S bound for every pair (eq. 11's d^2)."""
+        return self._cached(("bound", float(bound)),
+                            lambda: np.full((self.n_links, self.n_obstacles), float(bound)))
+
+    def _cached(self, key: tuple[str, float], make: Callable[[], NDArray[np.float64]]
+                ) -> NDArray[np.float64]:
+        got = self._bounds.get(key)
+        if got is None:
+            got = self._bounds[key] = np.ascontiguousarray(make(), dtype=np.float64)
+        return got
+
+    def _margin_bounds(self, margin: float) -> NDArray[np.float64]:
+        out = np.empty((self.n_links, self.n_obstacles))
+        r = self.radii
+        for j, o in enumerate(self.world.shapes):
+            h_min = float(o.semi_axes.min())
+            if o.is_sphere or o.inflation == "scaled":
+                s = (1.0 + (r + margin) / h_min) / (1.0 + r / h_min)
+            else:
+                s = 1.0 + (r + margin) / (h_min + r)
+            out[:, j] = s**2 - 1.0
+        return out
 
     # -- evaluation -----------------------------------------------------------------------
     def evaluate(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> PairState:
@@ -113,21 +159,54 @@ class PairField:
 
 @kernel
 def _value(u, h, e, grad):
-    """S at u (3,) in the obstacle frame of a non-quadric hyperquadric (eq. 1), dS/du into
-    grad (quadrics take the closed form inside the pair kernels)."""
-    S = -1.0
+    """S at u (3,) in the obstacle frame of a non-quadric hyperquadric, dS/du into grad
+    (quadrics take the closed form inside the pair kernels).
+
+    S = F^(1/e_max) - 1 with F = sum |u_i/h_i|^(2 e_i) (eq. 1's sum; see the hyperquadric
+    module for why it is normalised), computed through logarithms so that a far point of a
+    steep shape neither overflows nor loses its gradient."""
+    emax = max(e[0], e[1], e[2])
+    lmax = -np.inf
+    for i in range(3):
+        ai = abs(u[i] / h[i])
+        grad[i] = 2.0 * e[i] * np.log(ai) if ai > 0.0 else -np.inf  # log of each term
+        lmax = max(lmax, grad[i])
+    if lmax == -np.inf:  # the centre
+        for i in range(3):
+            grad[i] = 0.0
+        return -1.0
+    total = 0.0
+    for i in range(3):
+        total += np.exp(grad[i] - lmax)
+    logF = lmax + np.log(total)
+    scale = logF / emax - logF  # log of F^(1/e_max - 1)
     for i in range(3):
         si = u[i] / h[i]
         ai = abs(si)
-        e2 = 2.0 * e[i]
-        S += ai**e2
-        grad[i] = e2 * ai ** (e2 - 1.0) * np.sign(si) / h[i]
-    return S
+        if ai > 0.0:
+            # (1/e_max) F^(1/e_max - 1) 2 e_i |s_i|^(2 e_i - 1) sign(s_i) / h_i
+            grad[i] = (2.0 * e[i] / emax) * np.exp(scale + (2.0 * e[i] - 1.0) * np.log(ai)) \
+                * np.sign(si) / h[i]
+        else:
+            grad[i] = 0.0
+    return np.exp(logF / emax) - 1.0
 
 
 @kernel
 def _slope(N, U, lam, h, e):
-    """dS/dlambda and d2S/dlambda2 at lambda along N + lambda U (obstacle frame)."""
+    """dF/dlambda and d2F/dlambda2 at lambda along N + lambda U (obstacle frame), both divided
+    by one positive factor (the largest term's) so that neither overflows: their signs and
+    their ratio, all the minimiser needs, are F's."""
+    lmax = -np.inf
+    for i in range(3):
+        ai = abs((N[i] + lam * U[i]) / h[i])
+        e2 = 2.0 * e[i]
+        if ai > 0.0:
+            lmax = max(lmax, (e2 - 1.0) * np.log(ai), (e2 - 2.0) * np.log(ai))
+        elif e2 == 2.0:
+            lmax = max(lmax, 0.0)
+    if lmax == -np.inf:
+        lmax = 0.0
     d1 = 0.0
     d2 = 0.0
     for i in range(3):
@@ -135,15 +214,19 @@ def _slope(N, U, lam, h, e):
         vi = U[i] / h[i]
         ai = abs(si)
         e2 = 2.0 * e[i]
-        d1 += e2 * ai ** (e2 - 1.0) * np.sign(si) * vi
-        d2 += e2 * (e2 - 1.0) * ai ** (e2 - 2.0) * vi * vi
+        if ai > 0.0:
+            la = np.log(ai)
+            d1 += e2 * np.exp((e2 - 1.0) * la - lmax) * np.sign(si) * vi
+            d2 += e2 * (e2 - 1.0) * np.exp((e2 - 2.0) * la - lmax) * vi * vi
+        elif e2 == 2.0:
+            d2 += 2.0 * np.exp(-lmax) * vi * vi
     return d1, d2
 
 
 @kernel
 def _minimiser(N, U, h, e, bisection_steps, newton_steps):
     """lambda* in [0, 1] minimising S(N + lambda U) for a non-quadric hyperquadric."""
-    # S(lambda) is convex: its slope is monotone. Bisection on the slope's sign to a
+    # F(lambda), and with it S, is convex: its slope is monotone. Bisection on the slope's sign to a
     # 2^-20 bracket, then Newton steps kept inside the bracket (safeguarded).
     if _slope(N, U, 0.0, h, e)[0] >= 0.0:
         return 0.0
