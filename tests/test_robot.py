@@ -67,7 +67,12 @@ def test_urdf_without_collisions_gets_joint_origin_segments(tmp_path):
     stripped = re.sub(r"<collision>.*?</collision>", "", src, flags=re.S)
     p = tmp_path / "bare.urdf"
     p.write_text(stripped)
-    robot = load_robot(p, ee_frame="iiwa_flange", link_radius=0.04)
+    import pytest
+
+    from taskqp.robot import GeometryWarning
+
+    with pytest.warns(GeometryWarning, match="a guess"):
+        robot = load_robot(p, ee_frame="iiwa_flange", link_radius=0.04)
     assert [round(c.length, 9) for c in robot.capsules] == [0.36, 0.42, 0.40, 0.126]
     assert np.allclose(robot.radii, 0.04)
 

@@ -3,14 +3,19 @@
 ``load_robot("iiwa14")`` gives the built-in KUKA LBR iiwa 14 R820 (written from its DH table);
 any arm of example-robot-data by name (``"panda"``, ``"ur5"``, ...) or any URDF path works too.
 Links are capsules: a segment rigidly attached to one joint, plus a radius. They come from the
-URDF's cylinder and capsule collision primitives where it has them, else from the segments
-between consecutive joint origins (and the last joint to the end-effector frame).
+URDF's collision geometry: its cylinders and capsules as they are, its spheres where no capsule
+holds them, and capsules fitted to its meshes and boxes (every vertex inside,
+:mod:`taskqp.geometry.fit`). A URDF without collision geometry on its moving links uses its
+visual meshes the same way. One with neither gets segments between consecutive joint origins
+(and the last joint to the end-effector frame) of 5 cm radius: a guess, said by a
+:class:`GeometryWarning` and by ``RobotModel.geometry``.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import importlib.metadata
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,6 +26,12 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from .errors import ConfigError, FrameNotFound, RobotNotFound
+from .geometry.fit import fit_capsules
+
+
+class GeometryWarning(UserWarning):
+    """A robot's link capsules are a guess (its URDF has no geometry for its links)."""
+
 
 BUILTIN = {"iiwa14": Path(__file__).parent / "robots" / "iiwa14.urdf"}
 DEFAULT_EE = {"iiwa14": "iiwa_flange", "panda": "panda_hand_tcp"}
@@ -70,6 +81,25 @@ def erd_names() -> list[str]:
     return names
 
 
+def erd_arms() -> list[str]:
+    """The example-robot-data robots that are arms: one chain of 5 to 8 one-degree-of-freedom
+    joints from a fixed base (after the default locked joints)."""
+    out = []
+    for n in erd_names():
+        path = _erd_urdf(n)
+        try:
+            m = pin.buildModelFromUrdf(str(path))
+        except Exception:  # a URDF Pinocchio cannot read is no arm load_robot accepts
+            continue
+        lock = DEFAULT_LOCKED.get(n, ())
+        if lock:
+            m = pin.buildReducedModel(m, [m.getJointId(j) for j in lock], pin.neutral(m))
+        chain = all(m.parents[j] == j - 1 for j in range(1, m.njoints))
+        if chain and 5 <= m.nv <= 8 and m.nq == m.nv:
+            out.append(n)
+    return out
+
+
 def _erd_urdf(name: str) -> Path | None:
     try:
         root = erd_robots_dir()
@@ -97,6 +127,8 @@ class RobotModel:
         ee_frame: name of the end-effector frame; ee_joint, ee_local: its parent joint and
             position in that joint's frame [m].
         capsules: the link capsules, in chain order.
+        geometry: where the capsules come from ("collision primitives", "collision meshes
+            (fitted)", "visual meshes (fitted)", "joint origins (a guess)", ...).
     """
 
     def __init__(
@@ -106,8 +138,10 @@ class RobotModel:
         capsules: Sequence[Capsule],
         ee_frame: str,
         urdf_path: Path | None = None,
+        geometry: str = "given",
     ) -> None:
         self.name = name
+        self.geometry = geometry
         self.model = model
         self.data = model.createData()
         self.urdf_path = urdf_path
@@ -175,7 +209,8 @@ class RobotModel:
             raise ConfigError("link_radius", radius, "positive radii in metres")
         caps = [dataclasses.replace(c, radius=float(ri))
                 for c, ri in zip(self.capsules, r, strict=True)]
-        return RobotModel(self.name, self.model, caps, self.ee_frame, self.urdf_path)
+        return RobotModel(self.name, self.model, caps, self.ee_frame, self.urdf_path,
+                          f"{self.geometry}, radius set to {radius}")
 
     def ee_position(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """End-effector position (3,) [m] at q (nq,)."""
@@ -239,7 +274,6 @@ def load_robot(
     except Exception as exc:  # Pinocchio raises RuntimeError/ValueError with long texts
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise ConfigError("robot", str(path), f"a valid URDF ({first})") from None
-    geom = _collision_model(model, path)
     lock = tuple(locked_joints) if locked_joints is not None else DEFAULT_LOCKED.get(name, ())
     if lock:
         missing = [j for j in lock if not model.existJointName(j)]
@@ -247,44 +281,141 @@ def load_robot(
             raise ConfigError("locked_joints", missing[0], f"a joint of {name!r}: "
                               f"{', '.join(list(model.names)[1:])}")
         ids = [model.getJointId(j) for j in lock]
-        q_ref = pin.neutral(model)
-        if geom is not None:
-            model, geom = pin.buildReducedModel(model, geom, ids, q_ref)
-        else:
-            model = pin.buildReducedModel(model, ids, q_ref)
+        model = pin.buildReducedModel(model, ids, pin.neutral(model))
     ee = ee_frame or DEFAULT_EE.get(name) or model.frames[len(model.frames) - 1].name
     if not model.existFrame(ee):
         raise FrameNotFound(ee, name, [f.name for f in model.frames])
-    caps = _capsules_from_collision(geom) if geom is not None else []
-    if not caps:
-        caps = _capsules_from_joints(model, ee, 0.05)
-    robot = RobotModel(name, model, caps, ee, path)
+    caps, source = _link_capsules(path, lock, model, ee)
+    if source.startswith("joint origins"):
+        warnings.warn(f"robot {name!r}: its URDF has no collision or visual geometry for its "
+                      "links; their capsules are segments between joint origins (of 5 cm radius "
+                      "unless link_radius is given), a guess that need not cover the real "
+                      "links: use a URDF with collision geometry", GeometryWarning, stacklevel=2)
+    robot = RobotModel(name, model, caps, ee, path, source)
     if link_radius is not None:
         robot = robot.with_link_radius(link_radius)
     return robot
 
 
-def _collision_model(model: pin.Model, path: Path) -> pin.GeometryModel | None:
+_CAPSULES: dict[tuple[str, int, tuple[str, ...], str], tuple[list[Capsule], str]] = {}
+
+
+def _link_capsules(path: Path, lock: tuple[str, ...], model: pin.Model, ee: str
+                   ) -> tuple[list[Capsule], str]:
+    """The capsules of a URDF's links and where they come from: from its collision geometry,
+    else its visual geometry, else joint origins. Fitting meshes takes up to a few seconds, so
+    the result is kept for the process (keyed by the file, its modification time, the locked
+    joints and the end-effector frame)."""
+    key = (str(path.resolve()), path.stat().st_mtime_ns, lock, ee)
+    got = _CAPSULES.get(key)
+    if got is None:
+        caps: list[Capsule] = []
+        source = ""
+        for kind, label in ((pin.GeometryType.COLLISION, "collision"),
+                            (pin.GeometryType.VISUAL, "visual")):
+            geom = _geometry_model(path, kind, lock)
+            if geom is not None:
+                caps, source = _capsules_from_geometry(geom, label)
+            if caps:
+                break
+        if not caps:
+            caps, source = _capsules_from_joints(model, ee, 0.05), "joint origins (a guess)"
+        got = _CAPSULES[key] = (caps, source)
+    return list(got[0]), got[1]
+
+
+def _build_geometry(model: pin.Model, path: Path, kind: pin.GeometryType
+                    ) -> pin.GeometryModel | None:
     try:
         pkg_dirs = [str(erd_robots_dir().parent.parent)]
     except importlib.metadata.PackageNotFoundError:
         pkg_dirs = []
     try:
-        return pin.buildGeomFromUrdf(model, str(path), pin.GeometryType.COLLISION, None, pkg_dirs)
-    except Exception:  # meshes that cannot be found: fall back to joint-origin segments
+        return pin.buildGeomFromUrdf(model, str(path), kind, None, pkg_dirs)
+    except Exception:  # meshes that cannot be found: no geometry of that kind
         return None
 
 
-def _capsules_from_collision(geom: pin.GeometryModel) -> list[Capsule]:
-    caps = []
+def _geometry_model(path: Path, kind: pin.GeometryType, locked: Sequence[str]
+                    ) -> pin.GeometryModel | None:
+    """The URDF's geometry of ``kind`` on the (possibly reduced) model: built on the full model,
+    then reduced with the same locked joints."""
+    full = pin.buildModelFromUrdf(str(path))
+    geom = _build_geometry(full, path, kind)
+    if geom is None or not locked:
+        return geom
+    ids = [full.getJointId(j) for j in locked]
+    _, geom = pin.buildReducedModel(full, geom, ids, pin.neutral(full))
+    return geom
+
+
+def _capsules_from_geometry(geom: pin.GeometryModel, kind: str
+                            ) -> tuple[list[Capsule], str]:
+    """Capsules of every geometry object, and what they came from. Those on the base (joint 0)
+    are kept: no joint moves them, so the barrier drops their rows, but a scene with an
+    obstacle in the base is judged a collision."""
+    prims: list[Capsule] = []
+    spheres: list[tuple[str, int, NDArray[np.float64], float]] = []
+    points: dict[int, list[NDArray[np.float64]]] = {}
+    names: dict[int, list[str]] = {}
     for go in geom.geometryObjects:
-        shape = go.geometry
+        j = int(go.parentJoint)
+        shape, M = go.geometry, go.placement
         if isinstance(shape, (coal.Cylinder, coal.Capsule)):
             hl = float(shape.halfLength)
-            a = go.placement.act(np.array([0.0, 0.0, -hl]))
-            b = go.placement.act(np.array([0.0, 0.0, hl]))
-            caps.append(Capsule(go.name, int(go.parentJoint), a, b, float(shape.radius)))
-    return caps
+            a = M.act(np.array([0.0, 0.0, -hl]))
+            b = M.act(np.array([0.0, 0.0, hl]))
+            prims.append(Capsule(go.name, j, a, b, float(shape.radius)))
+        elif isinstance(shape, coal.Sphere):
+            spheres.append((go.name, j, np.array(M.translation, dtype=float),
+                            float(shape.radius)))
+        else:
+            local = _vertices(shape)
+            if local is None:
+                continue
+            world = local @ np.asarray(M.rotation).T + np.asarray(M.translation)
+            points.setdefault(j, []).append(world)
+            names.setdefault(j, []).append(go.name)
+    for name, j, c, r in spheres:  # a sphere a capsule of its joint holds adds nothing
+        held = any(p.joint == j and _segment_distance(p.a, p.b, c) + r <= p.radius + 1e-9
+                   for p in prims)
+        if not held:
+            prims.append(Capsule(name, j, c, c.copy(), r))
+    fitted: list[Capsule] = []
+    for j, pts in points.items():
+        base = names[j][0] if len(names[j]) == 1 else f"{names[j][0]}+{len(names[j]) - 1}"
+        fits = fit_capsules(np.vstack(pts))
+        for k, fc in enumerate(fits):
+            label = base if len(fits) == 1 else f"{base}#{k}"
+            fitted.append(Capsule(label, j, fc.a, fc.b, fc.radius))
+    caps = sorted(prims + fitted, key=lambda c: c.joint)
+    parts = ([f"{kind} primitives"] if prims else []) + (
+        [f"{kind} meshes (fitted)"] if fitted else [])
+    return caps, " and ".join(parts)
+
+
+def _vertices(shape: object) -> NDArray[np.float64] | None:
+    """The vertices (N, 3) of a mesh, convex or box shape in its own frame, else None."""
+    if isinstance(shape, coal.Box):
+        h = np.asarray(shape.halfSide, dtype=float)
+        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)],
+                         dtype=float)
+        return signs * h
+    for attr in ("vertices", "points"):
+        get = getattr(shape, attr, None)
+        if callable(get):
+            v = np.asarray(get(), dtype=float)
+            if v.ndim == 2 and v.shape[1] == 3 and len(v):
+                return v
+    return None
+
+
+def _segment_distance(a: NDArray[np.float64], b: NDArray[np.float64],
+                      p: NDArray[np.float64]) -> float:
+    u = b - a
+    uu = float(u @ u)
+    lam = min(max(float((p - a) @ u) / uu, 0.0), 1.0) if uu > 0 else 0.0
+    return float(np.linalg.norm(a + lam * u - p))
 
 
 def _capsules_from_joints(model: pin.Model, ee: str, radius: float) -> list[Capsule]:
