@@ -40,6 +40,24 @@ DEFAULT_LOCKED = {"panda": ("panda_finger_joint1", "panda_finger_joint2")}
 
 
 @dataclass(frozen=True)
+class LinkMesh:
+    """One collision mesh of the URDF, as loaded by Pinocchio (for judging collisions with the
+    robot's real shape, beside its capsules).
+
+    Attributes:
+        name: the geometry object's name.
+        joint: Pinocchio joint index it moves with.
+        placement: (4, 4) its pose in that joint's frame.
+        geometry: the coal collision geometry (a BVH mesh).
+    """
+
+    name: str
+    joint: int
+    placement: NDArray[np.float64]
+    geometry: object
+
+
+@dataclass(frozen=True)
 class Capsule:
     """A link as a capsule: segment a -> b fixed in the frame of ``joint``, with a radius.
 
@@ -129,6 +147,8 @@ class RobotModel:
         capsules: the link capsules, in chain order.
         geometry: where the capsules come from ("collision primitives", "collision meshes
             (fitted)", "visual meshes (fitted)", "joint origins (a guess)", ...).
+        meshes: the URDF's collision meshes (empty where it has none).
+        meshes_inside: every mesh lies inside its joint's capsules (they were fitted to it).
     """
 
     def __init__(
@@ -139,9 +159,13 @@ class RobotModel:
         ee_frame: str,
         urdf_path: Path | None = None,
         geometry: str = "given",
+        meshes: Sequence[LinkMesh] = (),
+        meshes_inside: bool = False,
     ) -> None:
         self.name = name
         self.geometry = geometry
+        self.meshes = list(meshes)
+        self.meshes_inside = meshes_inside
         self.model = model
         self.data = model.createData()
         self.urdf_path = urdf_path
@@ -210,7 +234,7 @@ class RobotModel:
         caps = [dataclasses.replace(c, radius=float(ri))
                 for c, ri in zip(self.capsules, r, strict=True)]
         return RobotModel(self.name, self.model, caps, self.ee_frame, self.urdf_path,
-                          f"{self.geometry}, radius set to {radius}")
+                          f"{self.geometry}, radius set to {radius}", self.meshes, False)
 
     def ee_position(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """End-effector position (3,) [m] at q (nq,)."""
@@ -285,43 +309,55 @@ def load_robot(
     ee = ee_frame or DEFAULT_EE.get(name) or model.frames[len(model.frames) - 1].name
     if not model.existFrame(ee):
         raise FrameNotFound(ee, name, [f.name for f in model.frames])
-    caps, source = _link_capsules(path, lock, model, ee)
+    caps, source, meshes = _link_capsules(path, lock, model, ee)
     if source.startswith("joint origins"):
         warnings.warn(f"robot {name!r}: its URDF has no collision or visual geometry for its "
                       "links; their capsules are segments between joint origins (of 5 cm radius "
                       "unless link_radius is given), a guess that need not cover the real "
                       "links: use a URDF with collision geometry", GeometryWarning, stacklevel=2)
-    robot = RobotModel(name, model, caps, ee, path, source)
+    robot = RobotModel(name, model, caps, ee, path, source, meshes,
+                       meshes_inside="collision meshes (fitted)" in source)
     if link_radius is not None:
         robot = robot.with_link_radius(link_radius)
     return robot
 
 
-_CAPSULES: dict[tuple[str, int, tuple[str, ...], str], tuple[list[Capsule], str]] = {}
+_CAPSULES: dict[tuple[str, int, tuple[str, ...], str],
+                tuple[list[Capsule], str, list[LinkMesh]]] = {}
 
 
 def _link_capsules(path: Path, lock: tuple[str, ...], model: pin.Model, ee: str
-                   ) -> tuple[list[Capsule], str]:
-    """The capsules of a URDF's links and where they come from: from its collision geometry,
-    else its visual geometry, else joint origins. Fitting meshes takes up to a few seconds, so
-    the result is kept for the process (keyed by the file, its modification time, the locked
-    joints and the end-effector frame)."""
+                   ) -> tuple[list[Capsule], str, list[LinkMesh]]:
+    """The capsules of a URDF's links, where they come from, and its collision meshes: from
+    its collision geometry, else its visual geometry, else joint origins. Fitting meshes takes
+    up to a few seconds, so the result is kept for the process (keyed by the file, its
+    modification time, the locked joints and the end-effector frame)."""
     key = (str(path.resolve()), path.stat().st_mtime_ns, lock, ee)
     got = _CAPSULES.get(key)
     if got is None:
         caps: list[Capsule] = []
         source = ""
+        meshes: list[LinkMesh] = []
         for kind, label in ((pin.GeometryType.COLLISION, "collision"),
                             (pin.GeometryType.VISUAL, "visual")):
             geom = _geometry_model(path, kind, lock)
             if geom is not None:
                 caps, source = _capsules_from_geometry(geom, label)
+                if label == "collision":
+                    meshes = _meshes(geom)
             if caps:
                 break
         if not caps:
             caps, source = _capsules_from_joints(model, ee, 0.05), "joint origins (a guess)"
-        got = _CAPSULES[key] = (caps, source)
-    return list(got[0]), got[1]
+        got = _CAPSULES[key] = (caps, source, meshes)
+    return list(got[0]), got[1], list(got[2])
+
+
+def _meshes(geom: pin.GeometryModel) -> list[LinkMesh]:
+    return [LinkMesh(go.name, int(go.parentJoint), np.array(go.placement.homogeneous),
+                     go.geometry)
+            for go in geom.geometryObjects if _vertices(go.geometry) is not None
+            and not isinstance(go.geometry, coal.Box)]
 
 
 def _build_geometry(model: pin.Model, path: Path, kind: pin.GeometryType

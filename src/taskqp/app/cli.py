@@ -126,7 +126,14 @@ def summary(m: dict[str, Any]) -> str:
         col = ", ".join(f"{a:.3f}-{b:.3f} s" for a, b in iv) if iv else "none"
         lines.append(f"  {o['name']:<16} {o['min_pseudo_distance']:8.3f} "
                      f"{_mm(o['min_clearance']):>15}   {col}")
+    mj = m.get("judges", {}).get("meshes")
+    if mj is not None:
+        lines.append(f"  {'meshes':<16} {'':>8} "
+                     f"{_mm(min(o['min_clearance_meshes'] for o in m['obstacles'])):>15}   "
+                     + ("COLLIDED" if m["collided_meshes"] else "none")
+                     + f"   (the URDF's collision meshes, within {1e3 * mj['tolerance']:.3f} mm)")
     lines += [
+        f"  links            {m.get('link_geometry', '?')}",
         f"  joint limits     position excess {jl['max_position_excess']:.4f} rad   "
         f"velocity up to {jl['max_velocity_ratio']:.2f} x limit   "
         f"max accel {m['max_joint_acceleration']:.0f} rad/s^2",
@@ -135,7 +142,10 @@ def summary(m: dict[str, Any]) -> str:
         "  output guard     " + ("off (this stack sends its commands unchecked)"
                                  if m.get("guard") is None else
                                  f"corrected {m['guard']['corrected_cycles']} cycles"),
-        f"  collided         {'YES' if m['collided'] else 'no'}",
+        f"  collided         {'YES' if m['collided'] else 'no'}"
+        + ("" if mj is None else " (judged on the capsules and on the meshes)"
+           if m["collided"] == m["collided_meshes"] else
+           f" by the capsules, {'YES' if m['collided_meshes'] else 'no'} by the meshes"),
     ]
     return "\n".join(lines)
 

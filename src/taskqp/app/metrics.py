@@ -20,6 +20,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from ..geometry import clearance
+from .mesh_judge import MeshJudge
 
 if TYPE_CHECKING:
     from .result import Result
@@ -30,61 +31,97 @@ MAX_SUBSTEPS = 2000
 FORMAT_VERSION = 1
 
 
+@dataclasses.dataclass(frozen=True)
+class Grid:
+    """The collision-safe grid of a run: times (K,), configurations (K, nq), each obstacle's
+    pose there (centers (K, O, 3), rotations (K, O, 3, 3)) and the capsules' clearance to each
+    obstacle (K, O) [m], in time order; and at the control samples alone, each capsule's
+    clearance to each obstacle (T + 1, L, O) [m]."""
+
+    t: NDArray[np.float64]
+    q: NDArray[np.float64]
+    center: NDArray[np.float64]
+    rotation: NDArray[np.float64]
+    clearance: NDArray[np.float64]
+    per_capsule: NDArray[np.float64]
+
+
 def fine_clearance(res: Result, resolution: float = RESOLUTION
                    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Times (K,) and per-obstacle clearance (K, O) [m] on the collision-safe grid (no capsule
     point moves more than ``resolution`` [m] between two evaluated samples of a close cycle,
     so the clearance between them is at most resolution / 2 below the smaller end)."""
+    g = fine_grid(res, resolution)
+    return g.t, g.clearance
+
+
+def fine_grid(res: Result, resolution: float = RESOLUTION) -> Grid:
+    """The samples of :func:`fine_clearance` with their configurations and obstacle poses."""
     sc = res.scenario
     robot, obstacles = sc.robot, sc.obstacles
     radii = robot.radii
+    n_obs = len(obstacles)
     a, b, _ = robot.segments_batch(res.q)
-    if not obstacles:
-        return res.t, np.zeros((len(res.t), 0))
     moving = bool(sc.motions)
     if moving:  # each sample at the poses the obstacles had then
-        c = _moving_clearance(a, b, radii, obstacles, res.obstacle_center,
-                              res.obstacle_rotation)
+        cen0, rot0 = res.obstacle_center, res.obstacle_rotation
     else:
-        c = clearance(a, b, radii, obstacles).min(axis=1)  # (T + 1, O)
+        cen0 = np.broadcast_to(np.array([o.center for o in obstacles]).reshape(1, n_obs, 3),
+                               (len(res.q), n_obs, 3))
+        rot0 = np.broadcast_to(np.array([o.rotation for o in obstacles]).reshape(1, n_obs, 3, 3),
+                               (len(res.q), n_obs, 3, 3))
+    if not obstacles:
+        return Grid(res.t, res.q, cen0, rot0, np.zeros((len(res.t), 0)),
+                    np.zeros((len(res.t), len(radii), 0)))
+    if moving:
+        per = _moving_clearance(a, b, radii, obstacles, cen0, rot0)
+    else:
+        per = clearance(a, b, radii, obstacles)  # (T + 1, L, n_obs)
+    c = per.min(axis=1)
     dq = np.abs(np.diff(res.q, axis=0)).sum(axis=1)  # (T,)
-    delta = (robot.reach_bound() * dq)[:, None] + _obstacle_travel(res, obstacles)  # (T, O)
+    delta = (robot.reach_bound() * dq)[:, None] + _obstacle_travel(res, obstacles)  # (T, n_obs)
     close = np.any(c[:-1] + c[1:] <= delta, axis=1)
-    ts, cs = [res.t], [c]
+    ts, cs, qs, cens, rots = [res.t], [c], [res.q], [cen0], [rot0]
     for k in np.flatnonzero(close):
         n = min(MAX_SUBSTEPS, max(2, math.ceil(float(delta[k].max()) / resolution)))
         s = np.arange(1, n) / n
-        qs = np.array([pin.interpolate(robot.model, res.q[k], res.q[k + 1], float(si))
+        qk = np.array([pin.interpolate(robot.model, res.q[k], res.q[k + 1], float(si))
                        for si in s])
-        aa, bb, _ = robot.segments_batch(qs)
+        aa, bb, _ = robot.segments_batch(qk)
         tk = res.t[k] + s * (res.t[k + 1] - res.t[k])
         if moving:  # the obstacles where their motions put them at those instants
             poses = [sc.obstacles_at(float(t)) for t in tk]
             cen = np.array([[o.center for o in p] for p in poses])
             rot = np.array([[o.rotation for o in p] for p in poses])
-            cs.append(_moving_clearance(aa, bb, radii, obstacles, cen, rot))
+            cs.append(_moving_clearance(aa, bb, radii, obstacles, cen, rot).min(axis=1))
         else:
+            cen = np.broadcast_to(cen0[:1], (len(tk), n_obs, 3))
+            rot = np.broadcast_to(rot0[:1], (len(tk), n_obs, 3, 3))
             cs.append(clearance(aa, bb, radii, obstacles, cutoff=c.min(axis=0)).min(axis=1))
         ts.append(tk)
+        qs.append(qk)
+        cens.append(cen)
+        rots.append(rot)
     t = np.concatenate(ts)
     order = np.argsort(t, kind="stable")
-    return t[order], np.concatenate(cs)[order]
+    return Grid(t[order], np.concatenate(qs)[order], np.concatenate(cens)[order],
+                np.concatenate(rots)[order], np.concatenate(cs)[order], per)
 
 
 def _moving_clearance(a: NDArray[np.float64], b: NDArray[np.float64],
                       radii: NDArray[np.float64], obstacles: list[Any],
                       centers: NDArray[np.float64], rotations: NDArray[np.float64]
                       ) -> NDArray[np.float64]:
-    """(K, O) clearance of capsules a, b (K, L, 3) to obstacles whose pose differs per sample
+    """(K, L, O) clearance of capsules a, b (K, L, 3) to obstacles whose pose differs per sample
     (centers (K, O, 3), rotations (K, O, 3, 3)): each obstacle at rest in its own frame, the
     capsules carried into that frame (the same closed-form / certified distances)."""
-    out = np.empty((len(a), len(obstacles)))
+    out = np.empty((len(a), a.shape[1], len(obstacles)))
     for j, o in enumerate(obstacles):
         R, cj = rotations[:, j], centers[:, j]
         a_l = np.einsum("kji,klj->kli", R, a - cj[:, None])  # R^T (a - c)
         b_l = np.einsum("kji,klj->kli", R, b - cj[:, None])
         at_rest = dataclasses.replace(o, center=np.zeros(3), rotation=np.eye(3))
-        out[:, j] = clearance(a_l, b_l, radii, [at_rest])[:, :, 0].min(axis=1)
+        out[:, :, j] = clearance(a_l, b_l, radii, [at_rest])[:, :, 0]
     return out
 
 
@@ -127,15 +164,30 @@ def compute_metrics(res: Result, resolution: float = RESOLUTION) -> dict[str, An
     active = (np.any(res.S_min < zone, axis=1) if sc.obstacles and zone is not None
               else np.zeros(len(err), bool))
     first = int(np.argmax(active)) if np.any(active) else None
-    t_fine, c_fine = fine_clearance(res, resolution)
+    grid = fine_grid(res, resolution)
+    t_fine, c_fine = grid.t, grid.clearance
+    judge = MeshJudge(robot, sc.obstacles) if robot.meshes and sc.obstacles else None
     obstacles = []
     for j, o in enumerate(sc.obstacles):
-        obstacles.append({
+        entry: dict[str, Any] = {
             "name": o.name,
             "min_pseudo_distance": float(res.S_min[:, j].min()),
             "min_clearance": float(c_fine[:, j].min()),
             "collision_intervals": intervals(t_fine, c_fine[:, j] < 0.0),
-        })
+        }
+        if judge is not None:
+            T = len(res.q)
+            ctrl = np.searchsorted(t_fine, res.t)  # the control samples within the grid
+            touch = np.flatnonzero(c_fine[:, j] <= 0.0)
+            best, at = judge.search(
+                (res.q, grid.per_capsule[:, :, j], grid.center[ctrl, j], grid.rotation[ctrl, j]),
+                (grid.q[touch], grid.center[touch, j], grid.rotation[touch, j]), j)
+            mesh = np.full(len(t_fine), np.inf)
+            mesh[touch] = at
+            entry["min_clearance_meshes"] = float(min(best, at.min(initial=np.inf)))
+            entry["collision_intervals_meshes"] = intervals(t_fine, mesh < 0.0)
+            assert T == len(ctrl)
+        obstacles.append(entry)
     lo, hi = robot.q_lower, robot.q_upper
     excess = np.maximum(np.maximum(res.q - hi, lo - res.q), 0.0)
     excess = np.where(np.isfinite(excess), excess, 0.0)
@@ -170,7 +222,16 @@ def compute_metrics(res: Result, resolution: float = RESOLUTION) -> dict[str, An
             "last_time": None if first is None else float(res.t[np.flatnonzero(active)[-1]]),
         },
         "obstacles": obstacles,
+        "link_geometry": robot.geometry,
+        "judges": {
+            "capsules": "the controller's link capsules, exact clearance (docs/geometry.md)",
+            "meshes": None if judge is None else {
+                "what": "the URDF's collision meshes, coal's distance",
+                "tolerance": judge.tolerance},
+        },
         "collided": any(o["collision_intervals"] for o in obstacles),
+        "collided_meshes": None if judge is None else any(
+            o["collision_intervals_meshes"] for o in obstacles),
         "clearance_resolution": resolution,
         "joint_limits": {
             "max_position_excess": float(excess.max()),
