@@ -52,3 +52,18 @@ def test_margin_bounds_keep_the_margin(seed, decade, inflation, sphere):
         assert np.all(dist >= r + margin - 1e-7), (dist.min(), r + margin)
         if sphere:
             assert np.allclose(dist, r + margin, atol=1e-7)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=seeds, inflation=st.sampled_from(["scaled", "axes"]), sphere=st.booleans())
+def test_guaranteed_margins_invert_the_margin_bounds(seed, inflation, sphere):
+    """What a bound guarantees (the metrics' and the sweep's margin) is the margin that gave
+    that bound."""
+    rng = np.random.default_rng(seed)
+    axes = np.full(3, rng.uniform(0.01, 0.3)) if sphere else rng.uniform(0.01, 0.3, 3)
+    o = Hyperquadric("o", np.zeros(3), axes, np.ones(3) if sphere else np.full(3, 3.0),
+                     inflation=inflation)
+    field = PairField(World([o]), rng.uniform(0.0, 0.08, 4))
+    margin = float(rng.uniform(0.0, 0.05))
+    back = field.guaranteed_margins(field.margin_bounds(margin))
+    assert np.allclose(back, margin, atol=1e-12)

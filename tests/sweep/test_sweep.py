@@ -69,7 +69,9 @@ def test_ci_sweep_writes_one_table_and_accounts_for_every_scene(ci_sweep):
     assert total["scenes"] == CI_SCENES
     assert total["run"] + total["invalid_at_start"] + total["crashes"] == CI_SCENES
     assert total["infeasible_cycles"] == sum(x.get("infeasible_cycles", 0) for x in rows)
-    assert {x["robot"] for x in rows} == {"iiwa14", "panda"}
+    assert {x["robot"] for x in rows} == {"iiwa14", "panda", "ur5_robot", "xarm7"}
+    meshed = [x for x in rows if x["status"] == "ok" and x["robot"] in ("ur5_robot", "xarm7")]
+    assert meshed and all(x["collided_meshes"] is not None for x in meshed)
     assert total["run"] >= 0.8 * CI_SCENES  # the generator rarely draws an invalid scene
     assert "| all | all |" in (out / "sweep.md").read_text()
     assert "scenes: 100%" in r.stderr and "50/50" in r.stderr
@@ -81,6 +83,7 @@ def test_default_qp_never_collides_exceeds_a_limit_or_crashes(ci_sweep):
     ran = [x for x in rows if x["status"] == "ok"]
     assert not [x["index"] for x in rows if x["status"] == "crash"]
     assert not [x["index"] for x in ran if x["collided"]]
+    assert not [x["index"] for x in ran if x["collided_meshes"]]
     assert not [x["index"] for x in ran if x["limit_excess"]]
     for x in ran:  # the acceleration limit the stack promises, and the speed limits
         assert x["max_acceleration"] <= x["acceleration_limit"] * (1 + 1e-6)
@@ -111,10 +114,10 @@ def test_sigterm_keeps_the_scenes_already_run(tmp_path):
 
 
 def test_one_scene_is_rerun_alone_with_its_recording(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "taskqp.app.cli", "sweep", "--scene", "2",
+    r = subprocess.run([sys.executable, "-m", "taskqp.app.cli", "sweep", "--scene", "6",
                         "--duration", "0.3", "--out", str(tmp_path)], capture_output=True,
                        text=True, cwd=ROOT, timeout=600)
     assert r.returncode == 0, r.stderr
-    m = json.loads((tmp_path / "scene_2.json").read_text())
-    assert m["scenario"] == "sweep_0_2" and m["steps"] == 30
-    assert (tmp_path / "scene_2.rrd").stat().st_size > 10_000
+    m = json.loads((tmp_path / "scene_6.json").read_text())
+    assert m["scenario"] == "sweep_0_6" and m["steps"] == 30
+    assert (tmp_path / "scene_6.rrd").stat().st_size > 10_000

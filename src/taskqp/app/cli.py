@@ -22,6 +22,9 @@ from ..errors import ConfigError, TaskqpError
 from .files import atomic, commit, temporary, writable_dir, write_json
 
 DEFAULT_SCENARIO = "paper_iiwa14"
+# the sweep's default robots: the paper's, one with collision primitives, two whose capsules
+# are fitted to collision meshes (any example-robot-data arm works: taskqp.robot.erd_arms())
+SWEEP_ROBOTS = ("iiwa14", "panda", "ur5_robot", "xarm7")
 DEFAULT_TASKS = "qp"
 
 
@@ -72,8 +75,8 @@ def _parser() -> argparse.ArgumentParser:
     sw = sub.add_parser("sweep", help="a stack over many seeded random scenes")
     sw.add_argument("--scenes", type=int, default=50, help="number of scenes (default 50)")
     sw.add_argument("--seed", type=int, default=0, help="seed of the scene generator")
-    sw.add_argument("--robots", nargs="+", default=["iiwa14", "panda"],
-                    help="robots, taken in turn (default iiwa14 panda)")
+    sw.add_argument("--robots", nargs="+", default=list(SWEEP_ROBOTS),
+                    help="robots, taken in turn (default " + " ".join(SWEEP_ROBOTS) + ")")
     sw.add_argument("--tasks", default=DEFAULT_TASKS, help="task stack name or file")
     sw.add_argument("--solver", help="QP solver override")
     sw.add_argument("--dt", type=_positive("--dt"), default=0.01, help="control period [s]")

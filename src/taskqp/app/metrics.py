@@ -19,7 +19,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from ..geometry import clearance
+from ..geometry import capsule_clearance, clearance
 from .mesh_judge import MeshJudge
 
 if TYPE_CHECKING:
@@ -143,6 +143,45 @@ def _obstacle_travel(res: Result, obstacles: list[Any]) -> NDArray[np.float64]:
     return 2.0 * (step + np.arccos(cos) * radius[None])
 
 
+def _margin_slack(res: Result, grid: Grid, j: int, margin: NDArray[np.float64]) -> float:
+    """The least clearance minus promised margin [m] over control samples and links, for
+    obstacle j. The batch clearance is exact only where it decides the minimum (elsewhere a
+    lower bound), so every entry that falls below its margin is measured exactly."""
+    sc = res.scenario
+    per = grid.per_capsule[:, :, j]
+    slack = per - margin[None, :]
+    ks, ls = np.nonzero(slack < 0.0)
+    o = sc.obstacles[j]
+    if len(ks) and not o.is_sphere:
+        a, b, _ = sc.robot.segments_batch(res.q[np.unique(ks)])
+        row = {k: i for i, k in enumerate(np.unique(ks))}
+        idx = np.array([row[k] for k in ks])
+        ctrl = np.searchsorted(grid.t, res.t)
+        R, c = grid.rotation[ctrl[ks], j], grid.center[ctrl[ks], j]
+        a_l = np.einsum("kji,kj->ki", R, a[idx, ls] - c)  # R^T (a - c)
+        b_l = np.einsum("kji,kj->ki", R, b[idx, ls] - c)
+        at_rest = dataclasses.replace(o, center=np.zeros(3), rotation=np.eye(3))
+        exact, _ = capsule_clearance(a_l, b_l, sc.robot.radii[ls], at_rest)
+        slack[ks, ls] = exact - margin[ls]
+    return float(slack.min())
+
+
+def _guaranteed_margins(res: Result) -> NDArray[np.float64] | None:
+    """(L, O) the clearance [m] the stack's pseudo-distance constraint promises each link and
+    obstacle (its margin, or what its bound on S guarantees: docs/geometry.md); None for a
+    stack without one."""
+    from ..constraints import PseudoDistance
+    from ..geometry import PairField
+    from ..world import World
+
+    sc = res.scenario
+    cons = [c for c in res.stack.constraints if isinstance(c, PseudoDistance)]
+    if not cons or not sc.obstacles:
+        return None
+    field = PairField(World(list(sc.obstacles)), sc.robot.radii)
+    return np.max([field.guaranteed_margins(c.pair_bounds(field)) for c in cons], axis=0)
+
+
 def intervals(t: NDArray[np.float64], bad: NDArray[np.bool_]) -> list[list[float]]:
     """Maximal runs of ``bad`` samples as [t_first, t_last] pairs [s]."""
     out: list[list[float]] = []
@@ -166,6 +205,7 @@ def compute_metrics(res: Result, resolution: float = RESOLUTION) -> dict[str, An
     first = int(np.argmax(active)) if np.any(active) else None
     grid = fine_grid(res, resolution)
     t_fine, c_fine = grid.t, grid.clearance
+    margins = _guaranteed_margins(res)  # (L, O) or None
     judge = MeshJudge(robot, sc.obstacles) if robot.meshes and sc.obstacles else None
     obstacles = []
     for j, o in enumerate(sc.obstacles):
@@ -175,6 +215,10 @@ def compute_metrics(res: Result, resolution: float = RESOLUTION) -> dict[str, An
             "min_clearance": float(c_fine[:, j].min()),
             "collision_intervals": intervals(t_fine, c_fine[:, j] < 0.0),
         }
+        if margins is not None:
+            # what the barrier promises each link, and how it held at the control samples
+            entry["margin"] = float(margins[:, j].min())
+            entry["margin_slack"] = _margin_slack(res, grid, j, margins[:, j])
         if judge is not None:
             T = len(res.q)
             ctrl = np.searchsorted(t_fine, res.t)  # the control samples within the grid

@@ -111,6 +111,20 @@ class PairField:
         clearance of exactly ``margin``."""
         return self._cached(("margin", float(margin)), lambda: self._margin_bounds(margin))
 
+    def guaranteed_margins(self, bounds: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(L, O) the clearance [m] that S >= bounds (L, O) guarantees each pair: the inverse
+        of :meth:`margin_bounds` (negative where a bound guarantees no clearance at all)."""
+        out = np.empty((self.n_links, self.n_obstacles))
+        r = self.radii
+        for j, o in enumerate(self.world.shapes):
+            h_min = float(o.semi_axes.min())
+            root = np.sqrt(1.0 + np.maximum(bounds[:, j], -1.0))
+            if o.is_sphere or o.inflation == "scaled":
+                out[:, j] = (1.0 + r / h_min) * root * h_min - h_min - r
+            else:
+                out[:, j] = (root - 1.0) * (h_min + r) - r
+        return out
+
     def uniform_bounds(self, bound: float) -> NDArray[np.float64]:
         """(L, O) filled with ``bound``: one S bound for every pair (eq. 11's d^2)."""
         return self._cached(("bound", float(bound)),

@@ -30,6 +30,8 @@ VELOCITY_TOL = 1e-6  # relative: |q_dot| <= v_max (1 + tol)
 #: fall between them; scenes whose clearance comes that close are counted as near misses
 RESOLUTION = 1e-3
 POSITION_TOL = 1e-6  # [rad]
+MARGIN_DEFICIT = 1e-5  # [m] what the discrete-time barrier may lose of its margin (measured
+#                        3.4 um on steep boxes, tests/test_exponents.py)
 
 
 def specs(n: int, seed: int, robots: Sequence[str], tasks: str = "qp", dt: float = 0.01,
@@ -71,9 +73,18 @@ def run_scene(spec: SceneSpec) -> dict[str, Any]:
     row |= {
         "status": "ok",
         "collided": bool(m["collided"]),
+        "collided_meshes": m.get("collided_meshes"),  # None: no collision meshes
         "min_clearance": min((o["min_clearance"] for o in m["obstacles"]), default=math.inf),
+        "min_clearance_meshes": min((o["min_clearance_meshes"] for o in m["obstacles"]
+                                     if "min_clearance_meshes" in o), default=None),
+        "link_geometry": m.get("link_geometry"),
         "near_miss": bool(not m["collided"] and min(
             (o["min_clearance"] for o in m["obstacles"]), default=math.inf) < RESOLUTION / 2),
+        # below what the barrier promises, by more than its discrete-time deficit
+        "margin_missed": bool(min((o.get("margin_slack", math.inf) for o in m["obstacles"]),
+                                  default=math.inf) < -MARGIN_DEFICIT),
+        "margin_slack": min((o.get("margin_slack", math.inf) for o in m["obstacles"]),
+                            default=math.inf),
         "position_excess": jl["max_position_excess"],
         "velocity_ratio": jl["max_velocity_ratio"],
         "max_acceleration": m["max_joint_acceleration"],
@@ -132,7 +143,8 @@ def summarize(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     out = []
     for (robot, tasks), rs in groups.items():
         ok = [r for r in rs if r["status"] == "ok"]
-        good = [r for r in ok if not r["collided"] and not r["limit_excess"]]
+        good = [r for r in ok if not r["collided"] and not r["limit_excess"]
+                and not r.get("collided_meshes")]
         err = [r["error_max"] for r in ok]
         out.append({
             "robot": robot, "tasks": tasks, "scenes": len(rs),
@@ -140,7 +152,10 @@ def summarize(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
             "run": len(ok),
             "success_rate": len(good) / len(ok) if ok else float("nan"),
             "collisions": sum(r["collided"] for r in ok),
+            "judged_on_meshes": sum(r.get("collided_meshes") is not None for r in ok),
+            "collisions_meshes": sum(bool(r.get("collided_meshes")) for r in ok),
             "near_misses": sum(r["near_miss"] for r in ok),
+            "margins_missed": sum(r.get("margin_missed", False) for r in ok),
             "limit_excess": sum(r["limit_excess"] for r in ok),
             "crashes": sum(r["status"] == "crash" for r in rs),
             "infeasible_cycles": sum(r["infeasible_cycles"] for r in ok),
@@ -160,8 +175,10 @@ def summarize(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
 def render(summary: Sequence[dict[str, Any]], rows: Sequence[dict[str, Any]],
            command: str) -> str:
     """The sweep's markdown: the summary table, then every scene that was not a success."""
-    head = ["robot", "stack", "scenes", "invalid at start", "run", "success", "collisions",
-            f"near misses (< {1e3 * RESOLUTION / 2:g} mm)", "limit excess", "crashes",
+    head = ["robot", "stack", "scenes", "invalid at start", "run", "success",
+            "collisions: capsules / meshes (scenes judged on meshes)",
+            f"near misses (< {1e3 * RESOLUTION / 2:g} mm)", "margin missed", "limit excess",
+            "crashes",
             "infeasible cycles (scenes)", "infeasible at start",
             "max error median / p95 / max [mm]", "final error median [mm]",
             "cycle median / worst p99 [us]"]
@@ -170,7 +187,9 @@ def render(summary: Sequence[dict[str, Any]], rows: Sequence[dict[str, Any]],
     for s in summary:
         lines.append("| " + " | ".join([
             s["robot"], s["tasks"], str(s["scenes"]), str(s["invalid_at_start"]), str(s["run"]),
-            f"{100 * s['success_rate']:.1f} %", str(s["collisions"]), str(s["near_misses"]),
+            f"{100 * s['success_rate']:.1f} %",
+            f"{s['collisions']} / {s['collisions_meshes']} ({s['judged_on_meshes']})",
+            str(s["near_misses"]), str(s["margins_missed"]),
             str(s["limit_excess"]),
             str(s["crashes"]),
             f"{s['infeasible_cycles']} ({s['scenes_with_infeasible_cycles']})",
@@ -180,12 +199,14 @@ def render(summary: Sequence[dict[str, Any]], rows: Sequence[dict[str, Any]],
             f"{1e3 * s['error_final_median']:.2f}",
             f"{s['cycle_median_us']:.0f} / {s['cycle_p99_us_max']:.0f}",
         ]) + " |")
-    bad = [r for r in rows if r["status"] != "ok" or r["collided"] or r["limit_excess"]]
+    bad = [r for r in rows if r["status"] != "ok" or r["collided"] or r["limit_excess"]
+           or r.get("collided_meshes")]
     if bad:
         lines += ["", "Scenes that were not a success (rerun one with `--scene INDEX`):", ""]
         for r in bad:
             what = r.get("reason") if r["status"] != "ok" else ", ".join(
                 w for w, on in (("collides", r["collided"]),
+                                ("its meshes collide", bool(r.get("collided_meshes"))),
                                 ("exceeds a limit", r["limit_excess"])) if on)
             lines.append(f"- scene {r['index']} ({r['robot']}, {r['status']}): {what}")
     infeasible = [r for r in rows if r["status"] == "ok" and r["infeasible_cycles"]]

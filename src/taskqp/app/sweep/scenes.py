@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from ...geometry import Hyperquadric, clearance
+from ...geometry.hyperquadric import MAX_EXPONENT
 from ...geometry.segment import PairField
 from ...reference import Circle, Timing
 from ...robot import RobotModel, load_robot
@@ -71,7 +72,12 @@ def _obstacle(rng: np.random.Generator, name: str, kind: str, center: np.ndarray
     if kind == "sphere":
         return Hyperquadric.sphere(name, center, float(rng.uniform(0.02, 0.06)))
     axes = rng.uniform(0.02, 0.07, size=3)
-    exps = np.ones(3) if kind == "ellipsoid" else np.full(3, float(rng.choice([2.0, 3.0])))
+    if kind == "ellipsoid":
+        exps = np.ones(3)
+    else:  # across the range taskqp accepts, log-uniform: rounded shapes to boxes
+        exps = 10.0 ** rng.uniform(np.log10(1.5), np.log10(MAX_EXPONENT), size=3)
+        if rng.random() < 0.5:
+            exps[:] = exps[0]
     return Hyperquadric(name, center, axes, exponents=exps, rotation=_rotation(rng))
 
 
@@ -123,7 +129,8 @@ def make_scene(spec: SceneSpec) -> tuple[Scenario, dict[str, Any]]:
             S = PairField(World([o]), robot.radii).evaluate(a, b).S.min()
             if gap > CLEAR_AT_START and S > S_AT_START:
                 obstacles.append(o)
-                placed.append(f"{kind}@{where}")
+                placed.append(f"{kind}@{where}" if kind != "hyperquadric" else
+                              f"{kind}(m={o.exponents.max():.3g})@{where}")
                 break
         else:
             raise InvalidScene(f"no place for obstacle {j} ({kind} near the {where}) clear of "
