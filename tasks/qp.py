@@ -34,7 +34,9 @@ def stack(scenario):
             [Posture(target="initial", gain=1.0)],
         ],
         constraints=[
-            PseudoDistance(bound=0.2, activation=D_PM, gain=50.0),  # S >= 0.2
+            # S >= 0.2 at lambda* and at five points along each link (the ends, quarters and
+            # middle: a long link sliding past a steep box, docs/reliability.md)
+            PseudoDistance(bound=0.2, activation=D_PM, gain=50.0, points=5),
             JointPositionLimits(gain=20.0),
             JointVelocityLimits(),
             JointAccelerationLimits(a_max=50.0),  # rad/s^2

@@ -75,3 +75,34 @@ def test_acceleration_box(paper):
     JointAccelerationLimits(a_max=20.0).box(s, lb, ub)
     assert np.allclose(lb, prev - 20.0 * s.dt)
     assert np.allclose(ub, prev + 20.0 * s.dt)
+
+
+def test_the_fused_rows_with_points_along_the_links_are_the_bases_rows(paper):
+    for q in (paper.q0, paper.q0 + 0.1):
+        s = state_at(paper, q)
+        c = PseudoDistance(activation=1e6, max_pairs=12, points=5, points_zone=1e6)
+        G, u = c.rows(s)
+        G2, u2 = Barrier.rows(c, s)
+        assert np.array_equal(G, G2) and np.array_equal(u, u2)
+        base = PseudoDistance(activation=1e6, max_pairs=12).rows(s)[0]
+        assert len(G) > len(base)  # the extra points are there
+
+
+def test_points_along_a_link_keep_the_margin_a_steep_box_took():
+    """A sweep scene (seed 0, scene 92: an iiwa14 whose last link slides past an exponent-8700
+    box) in which lambda* alone let the link's far end 2.4 mm inside its promised margin;
+    five points along each link keep it (to 10 um)."""
+    import taskqp
+    from taskqp import load_stack
+    from taskqp.app.metrics import compute_metrics
+    from taskqp.app.sweep.scenes import SceneSpec, make_scene
+
+    slack = {}
+    for points in (0, 5):
+        sc, _ = make_scene(SceneSpec(seed=0, index=92, robot="iiwa14", duration=1.5))
+        st = load_stack("tasks/qp.py", sc)
+        st.constraints[0].points = points
+        st.constraints[0].__post_init__()
+        res = taskqp.simulate(sc, st, compute_metrics=False)
+        slack[points] = min(o["margin_slack"] for o in compute_metrics(res, 1e-3)["obstacles"])
+    assert slack[0] < -1e-3 and slack[5] > -1e-5, slack

@@ -365,6 +365,35 @@ def test_convex_projection_and_segments(seed):
     assert np.all(gap <= 1e-9)
 
 
+@EX
+@given(seed=seeds, L=st.integers(1, 5), n_obs=st.integers(1, 4), max_pairs=st.integers(1, 8),
+       nv=st.integers(1, 8), n=st.integers(2, 6), moving=st.booleans())
+def test_points_along_links_and_their_barriers(seed, L, n_obs, max_pairs, nv, n, moving):
+    rng = np.random.default_rng(seed)
+    center, rotation, aligned, H, expo, quadric = _obstacles(rng, n_obs, L)
+    a = rng.normal(0, 0.3, (L, 3))
+    b = a + rng.normal(0, 0.2, (L, 3))
+    S0 = rng.uniform(-0.5, 6.0, (L, n_obs))
+    close(pd._nearest(S0, 3.0, max_pairs), twins.nearest(S0, 3.0, max_pairs))
+    cand = pd._nearest(S0, 3.0, max_pairs)
+    lams = np.linspace(0, 1, n)
+    got = segment._along(a, b, center, rotation, aligned, H, 1.0 / H**2, expo, quadric, cand,
+                         lams)
+    want = twins.along(a, b, center, rotation, H, expo, quadric, cand, lams)
+    for g, w in zip(got, want, strict=True):
+        close(g, w)
+    S, point, grad = got
+    lam_star = rng.choice([0.0, 0.5, 1.0, 0.3], (L, n_obs))
+    J_a, J_b = rng.normal(size=(L, 3, nv)), rng.normal(size=(L, 3, nv))
+    J_a[0] = J_b[0] = 0.0
+    linear, angular = rng.normal(size=(n_obs, 3)), rng.normal(size=(n_obs, 3))
+    bound = rng.uniform(0, 0.5, (L, n_obs))
+    args = (cand, lam_star, lams, S * 0.3, point, grad, J_a, J_b, center, linear, angular,
+            moving, 1.0, bound)
+    for g, w in zip(pd._sample_barriers(*args), twins.sample_barriers(*args), strict=True):
+        close(g, w)
+
+
 TESTED = {
     "segment._value", "segment._slope", "segment._minimiser", "segment._local",
     "segment._world", "segment._pairs", "segment._points", "state._points_and_jacobians",
@@ -375,7 +404,8 @@ TESTED = {
     "qp._lower_level", "qp._lower_rows", "projection._project", "guard._bounds", "guard._apply",
     "reference._circle", "state._pair_rates", "convex._coordinate", "convex._surface_scale",
     "convex._project", "convex._level", "convex._segment_distance",
-    "convex._capsule_clearances",
+    "convex._capsule_clearances", "segment._along", "pseudo_distance._nearest",
+    "pseudo_distance._sample_barriers",
 }
 
 

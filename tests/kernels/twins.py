@@ -140,6 +140,45 @@ def pair_rates(point, grad, center, linear, angular):
     return -np.sum(grad * u, axis=-1)
 
 
+def nearest(S, activation, max_pairs):
+    flat = np.flatnonzero(S.ravel() < activation)
+    return flat[np.argsort(S.ravel()[flat], kind="stable")][:max_pairs] if len(flat) > \
+        max_pairs else flat
+
+
+def along(a, b, center, rotation, H, expo, quadric, pairs, lams):
+    """S, point, grad at a + lam (b - a) for each pair and lam."""
+    li, oi = np.divmod(pairs, center.shape[0])
+    P = a[li][:, None] + lams[None, :, None] * (b[li] - a[li])[:, None]  # (k, n, 3)
+    S, grad = np.empty(P.shape[:2]), np.empty(P.shape)
+    for m in range(len(pairs)):
+        R = rotation[oi[m]]
+        for j in range(len(lams)):
+            u = R.T @ (P[m, j] - center[oi[m]])
+            Sv, g = value(u, H[li[m], oi[m]], np.ones(3) if quadric[oi[m]] else expo[oi[m]])
+            S[m, j], grad[m, j] = Sv, R @ g
+    return S, P, grad
+
+
+def sample_barriers(cand, lam_star, lams, S, point, grad, J_a, J_b, center, linear, angular,
+                    moving, activation, bound):
+    li, oi = np.divmod(cand, center.shape[0])
+    hs, Js, ts = [], [], []
+    for c in range(len(cand)):
+        for j, t in enumerate(lams):
+            if abs(t - lam_star[li[c], oi[c]]) < 1e-3 or S[c, j] >= activation:
+                continue
+            row = grad[c, j] @ ((1 - t) * J_a[li[c]] + t * J_b[li[c]])
+            if row @ row <= 1e-24:
+                continue
+            v = linear[oi[c]] + np.cross(angular[oi[c]], point[c, j] - center[oi[c]])
+            hs.append(S[c, j] - bound[li[c], oi[c]])
+            Js.append(row)
+            ts.append(-grad[c, j] @ v if moving else 0.0)
+    nv = J_a.shape[2]
+    return np.array(hs, float), np.array(Js, float).reshape(-1, nv), np.array(ts, float)
+
+
 def barriers(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound):
     flat = np.flatnonzero(S.ravel() < activation)
     flat = flat[np.argsort(S.ravel()[flat], kind="stable")][:max_pairs] if len(flat) > \

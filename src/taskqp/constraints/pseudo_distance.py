@@ -47,6 +47,13 @@ class PseudoDistance(Barrier):
         moving: add dS/dt from the obstacles' twists to each row (docs/moving-obstacles.md),
             so that an approaching obstacle is met with the margin kept; False keeps the
             static barrier (the obstacle's motion unknown to it).
+        points: besides each pair's minimiser lambda* (eq. 9), also constrain S at this many
+            evenly spaced points of the link (0: lambda* alone; 2: its two ends; 5: ends,
+            quarters and middle). Within one cycle the rest of a long link can close in on a
+            steep obstacle while lambda* holds (docs/reliability.md); each point below the
+            ``points_zone`` adds a row.
+        points_zone: the S below which those points get rows (only near the bound can the
+            rest of a link close in within a step; farther, lambda*'s row is enough).
     """
 
     margin: float | None = None
@@ -55,6 +62,8 @@ class PseudoDistance(Barrier):
     gain: float = 50.0
     max_pairs: int = 8
     moving: bool = True
+    points: int = 0
+    points_zone: float = 1.0
     trusted = True
 
     def __post_init__(self) -> None:
@@ -74,6 +83,12 @@ class PseudoDistance(Barrier):
         real("PseudoDistance.gain", self.gain, "a positive rate [1/s]", gt=0.0, finite=False)
         if not (isinstance(self.max_pairs, (int, np.integer)) and self.max_pairs >= 1):
             raise ConfigError("PseudoDistance.max_pairs", self.max_pairs, "an integer >= 1")
+        if not (isinstance(self.points, (int, np.integer)) and not isinstance(self.points, bool)
+                and (self.points == 0 or self.points >= 2)):
+            raise ConfigError("PseudoDistance.points", self.points,
+                              "0 (lambda* alone) or an integer >= 2 (points along each link)")
+        real("PseudoDistance.points_zone", self.points_zone, "an S (points below it get rows)")
+        self._lams = np.linspace(0.0, 1.0, int(self.points)) if self.points else np.zeros(0)
 
     def pair_bounds(self, field: PairField) -> NDArray[np.float64]:
         """(L, O) the S bound of every pair (made once per field and setting)."""
@@ -100,25 +115,53 @@ class PseudoDistance(Barrier):
                         ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """(S - bound (k,), dS/dq (k, nv), dS/dt (k,)) of the nearest active pairs."""
         pairs = state.pairs
-        return _barriers(pairs.S, pairs.lam, pairs.grad, state.J_a, state.J_b,
-                         self._rates(state), float(self.activation), int(self.max_pairs),
-                         self.pair_bounds(state.field))
+        bounds = self.pair_bounds(state.field)
+        h, J, h_t = _barriers(pairs.S, pairs.lam, pairs.grad, state.J_a, state.J_b,
+                              self._rates(state), float(self.activation), int(self.max_pairs),
+                              bounds)
+        if self._near(state):
+            h2, J2, t2 = self._samples(state, bounds)
+            h, J, h_t = np.concatenate([h, h2]), np.vstack([J, J2]), np.concatenate([h_t, t2])
+        return h, J, h_t
+
+    def _near(self, state: CycleState) -> bool:
+        """Whether any pair is inside the points' zone (else no extra point can have a row)."""
+        S_min = state.pairs.S_min
+        return bool(self.points) and S_min.size > 0 and float(S_min.min()) < min(
+            float(self.points_zone), float(self.activation))
+
+    def _samples(self, state: CycleState, bounds: NDArray[np.float64]
+                 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """The barrier terms at the extra points of the nearest active pairs."""
+        pairs, world = state.pairs, state.world
+        cand = _nearest(pairs.S, min(float(self.points_zone), float(self.activation)),
+                        int(self.max_pairs))
+        S, point, grad = state.field.along(state.a, state.b, cand, self._lams)
+        return _sample_barriers(cand, pairs.lam, self._lams, S, point, grad, state.J_a,
+                                state.J_b, world.center, world.linear, world.angular,
+                                bool(self.moving and world.moving),
+                                min(float(self.points_zone), float(self.activation)), bounds)
 
     def rows(self, state: CycleState) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The barrier rows of :meth:`compute_barrier` in one kernel (the hot path): the same
         -dh/dq q_dot <= rate h + dh/dt as the base's generic rows, at the base's rate."""
         pairs = state.pairs
-        return _rows(pairs.S, pairs.lam, pairs.grad, state.J_a, state.J_b, self._rates(state),
-                     float(self.activation), int(self.max_pairs), self.pair_bounds(state.field),
-                     self.rate(state.dt))
+        bounds = self.pair_bounds(state.field)
+        rate = self.rate(state.dt)
+        G, u = _rows(pairs.S, pairs.lam, pairs.grad, state.J_a, state.J_b, self._rates(state),
+                     float(self.activation), int(self.max_pairs), bounds, rate)
+        if self._near(state):
+            h2, J2, t2 = self._samples(state, bounds)
+            if len(h2):
+                G, u = np.vstack([G, -J2]), np.concatenate([u, rate * h2 + t2])
+        return G, u
 
 
 @kernel
-def _barriers(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound):
-    """h (k,) = S - bound (bound (L, O): each pair's), dh/dq (k, nv) and dh/dt (k,) (from
-    ``rates`` (L, O)) of every pair with S < activation (the nearest max_pairs)."""
+def _nearest(S, activation, max_pairs):
+    """Flat indices (k,) of the pairs with S < activation, the nearest max_pairs of them (in
+    increasing S when there are more)."""
     L, n_obs = S.shape
-    nv = J_a.shape[2]
     cand = np.empty(L * n_obs, dtype=np.int64)
     k = 0
     for i in range(L * n_obs):
@@ -129,7 +172,62 @@ def _barriers(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound):
     if k > max_pairs:  # the nearest max_pairs pairs
         order = np.argsort(np.array([S.flat[i] for i in cand]))
         cand = cand[order[:max_pairs]]
-        k = max_pairs
+    return cand
+
+
+@kernel
+def _sample_barriers(cand, lam_star, lams, S, point, grad, J_a, J_b, center, linear, angular,
+                     moving, activation, bound):
+    """h (m,) = S - bound, dh/dq (m, nv) and dh/dt (m,) at the extra points of the pairs
+    cand (k,): S, point, grad (k, n(, 3)) at lams (n,) along each link (PairField.along);
+    points within 1e-3 of the pair's lambda* (it has its row), above the activation, or on a
+    link no joint moves are skipped."""
+    n_obs = center.shape[0]
+    k, n = S.shape
+    nv = J_a.shape[2]
+    h = np.empty(k * n)
+    J = np.empty((k * n, nv))
+    h_t = np.empty(k * n)
+    m = 0
+    for c in range(k):
+        li, oi = cand[c] // n_obs, cand[c] % n_obs
+        for j in range(n):
+            t = lams[j]
+            if abs(t - lam_star[li, oi]) < 1e-3 or S[c, j] >= activation:
+                continue
+            norm2 = 0.0
+            for q in range(nv):
+                acc = 0.0
+                for d in range(3):
+                    acc += grad[c, j, d] * ((1.0 - t) * J_a[li, d, q] + t * J_b[li, d, q])
+                J[m, q] = acc
+                norm2 += acc * acc
+            if norm2 <= 1e-24:
+                continue
+            h[m] = S[c, j] - bound[li, oi]
+            rate = 0.0
+            if moving:  # -grad . (v + w x (p - c)), the material point held
+                r0 = point[c, j, 0] - center[oi, 0]
+                r1 = point[c, j, 1] - center[oi, 1]
+                r2 = point[c, j, 2] - center[oi, 2]
+                w0, w1, w2 = angular[oi, 0], angular[oi, 1], angular[oi, 2]
+                v0 = linear[oi, 0] + w1 * r2 - w2 * r1
+                v1 = linear[oi, 1] + w2 * r0 - w0 * r2
+                v2 = linear[oi, 2] + w0 * r1 - w1 * r0
+                rate = -(grad[c, j, 0] * v0 + grad[c, j, 1] * v1 + grad[c, j, 2] * v2)
+            h_t[m] = rate
+            m += 1
+    return h[:m], J[:m], h_t[:m]
+
+
+@kernel
+def _barriers(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound):
+    """h (k,) = S - bound (bound (L, O): each pair's), dh/dq (k, nv) and dh/dt (k,) (from
+    ``rates`` (L, O)) of every pair with S < activation (the nearest max_pairs)."""
+    L, n_obs = S.shape
+    nv = J_a.shape[2]
+    cand = _nearest(S, activation, max_pairs)
+    k = cand.shape[0]
     J = np.empty((k, nv))
     h = np.empty(k)
     h_t = np.empty(k)

@@ -159,6 +159,16 @@ class PairField:
             BISECTION_STEPS, NEWTON_STEPS)
         return PairState(S, lam, point, grad, S_min)
 
+    def along(self, a: NDArray[np.float64], b: NDArray[np.float64],
+              pairs: NDArray[np.int64], lams: NDArray[np.float64]
+              ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """S (k, n), the points (k, n, 3) [m] and dS/dx there (k, n, 3) at the positions
+        lams (n,) along the link of each pair (flat indices link * O + obstacle, (k,))."""
+        w = self.world
+        return _along(np.ascontiguousarray(a, dtype=np.float64),
+                      np.ascontiguousarray(b, dtype=np.float64), w.center, w.rotation,
+                      w.aligned, self.H, self.W, self.expo, self.quadric, pairs, lams)
+
     def at_points(
         self, x: NDArray[np.float64], link: int
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -336,6 +346,43 @@ def _pairs(a, b, center, rotation, aligned, H, W, expo, quadric, bisection_steps
             m = min(m, S[li, o])
         S_min[o] = m
     return S, lam, point, grad, S_min
+
+
+@kernel
+def _along(a, b, center, rotation, aligned, H, W, expo, quadric, pairs, lams):
+    """S (k, n), point (k, n, 3) and dS/dx (k, n, 3) at a + lam (b - a) for each pair
+    (flat index link * O + obstacle) and each lam of lams (n,)."""
+    n_obs = center.shape[0]
+    k, n = pairs.shape[0], lams.shape[0]
+    S = np.empty((k, n))
+    point = np.empty((k, n, 3))
+    grad = np.empty((k, n, 3))
+    u = np.empty(3)
+    g = np.empty(3)
+    for m in range(k):
+        li, o = pairs[m] // n_obs, pairs[m] % n_obs
+        R = rotation[o]
+        for j in range(n):
+            t = lams[j]
+            p0 = a[li, 0] + t * (b[li, 0] - a[li, 0])
+            p1 = a[li, 1] + t * (b[li, 1] - a[li, 1])
+            p2 = a[li, 2] + t * (b[li, 2] - a[li, 2])
+            point[m, j, 0], point[m, j, 1], point[m, j, 2] = p0, p1, p2
+            u0, u1, u2 = p0 - center[o, 0], p1 - center[o, 1], p2 - center[o, 2]
+            if not aligned[o]:
+                u0, u1, u2 = _local(R, u0, u1, u2)
+            if quadric[o]:  # eq. 2
+                w0, w1, w2 = W[li, o, 0], W[li, o, 1], W[li, o, 2]
+                S[m, j] = w0 * u0 * u0 + w1 * u1 * u1 + w2 * u2 * u2 - 1.0
+                g0, g1, g2 = 2.0 * w0 * u0, 2.0 * w1 * u1, 2.0 * w2 * u2
+            else:
+                u[0], u[1], u[2] = u0, u1, u2
+                S[m, j] = _value(u, H[li, o], expo[o], g)
+                g0, g1, g2 = g[0], g[1], g[2]
+            if not aligned[o]:
+                g0, g1, g2 = _world(R, g0, g1, g2)
+            grad[m, j, 0], grad[m, j, 1], grad[m, j, 2] = g0, g1, g2
+    return S, point, grad
 
 
 @kernel
