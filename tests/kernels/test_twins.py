@@ -375,6 +375,12 @@ def test_points_along_links_and_their_barriers(seed, L, n_obs, max_pairs, nv, n,
     b = a + rng.normal(0, 0.2, (L, 3))
     S0 = rng.uniform(-0.5, 6.0, (L, n_obs))
     close(pd._nearest(S0, 3.0, max_pairs), twins.nearest(S0, 3.0, max_pairs))
+    g3, Ja, Jb = rng.normal(size=3), rng.normal(size=(L, 3, nv)), rng.normal(size=(L, 3, nv))
+    row = np.empty(nv)
+    n2 = pd._link_row(g3, Ja, Jb, L - 1, 0.3, row)
+    want_row, want_n2 = twins.link_row(g3, Ja, Jb, L - 1, 0.3)
+    close(row, want_row)
+    close(n2, want_n2)
     cand = pd._nearest(S0, 3.0, max_pairs)
     lams = np.linspace(0, 1, n)
     got = segment._along(a, b, center, rotation, aligned, H, 1.0 / H**2, expo, quadric, cand,
@@ -405,7 +411,7 @@ TESTED = {
     "reference._circle", "state._pair_rates", "convex._coordinate", "convex._surface_scale",
     "convex._project", "convex._level", "convex._segment_distance",
     "convex._capsule_clearances", "segment._along", "pseudo_distance._nearest",
-    "pseudo_distance._sample_barriers",
+    "pseudo_distance._sample_barriers", "pseudo_distance._link_row",
 }
 
 

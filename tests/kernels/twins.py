@@ -140,6 +140,11 @@ def pair_rates(point, grad, center, linear, angular):
     return -np.sum(grad * u, axis=-1)
 
 
+def link_row(g, J_a, J_b, li, t):
+    row = g @ ((1 - t) * J_a[li] + t * J_b[li])
+    return row, float(row @ row)
+
+
 def nearest(S, activation, max_pairs):
     flat = np.flatnonzero(S.ravel() < activation)
     return flat[np.argsort(S.ravel()[flat], kind="stable")][:max_pairs] if len(flat) > \

@@ -158,6 +158,20 @@ class PseudoDistance(Barrier):
 
 
 @kernel
+def _link_row(g, J_a, J_b, li, t, row):
+    """row (nv,) = g^T ((1 - t) J_a[li] + t J_b[li]): dS/dq of the point at t along link li
+    whose dS/dx is g (3,); returns |row|^2."""
+    norm2 = 0.0
+    for q in range(row.shape[0]):
+        acc = 0.0
+        for d in range(3):
+            acc += g[d] * ((1.0 - t) * J_a[li, d, q] + t * J_b[li, d, q])
+        row[q] = acc
+        norm2 += acc * acc
+    return norm2
+
+
+@kernel
 def _nearest(S, activation, max_pairs):
     """Flat indices (k,) of the pairs with S < activation, the nearest max_pairs of them (in
     increasing S when there are more)."""
@@ -195,13 +209,7 @@ def _sample_barriers(cand, lam_star, lams, S, point, grad, J_a, J_b, center, lin
             t = lams[j]
             if abs(t - lam_star[li, oi]) < 1e-3 or S[c, j] >= activation:
                 continue
-            norm2 = 0.0
-            for q in range(nv):
-                acc = 0.0
-                for d in range(3):
-                    acc += grad[c, j, d] * ((1.0 - t) * J_a[li, d, q] + t * J_b[li, d, q])
-                J[m, q] = acc
-                norm2 += acc * acc
+            norm2 = _link_row(grad[c, j], J_a, J_b, li, t, J[m])
             if norm2 <= 1e-24:
                 continue
             h[m] = S[c, j] - bound[li, oi]
@@ -234,15 +242,8 @@ def _barriers(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound):
     m = 0
     for i in cand:
         li, oi = i // n_obs, i % n_obs
-        t = lam[li, oi]
-        norm2 = 0.0
-        for n in range(nv):
-            # dS/dq = grad^T J_p, J_p the closest point's Jacobian, lambda* fixed (envelope)
-            acc = 0.0
-            for c in range(3):
-                acc += grad[li, oi, c] * ((1.0 - t) * J_a[li, c, n] + t * J_b[li, c, n])
-            J[m, n] = acc
-            norm2 += acc * acc
+        # dS/dq = grad^T J_p, J_p the closest point's Jacobian, lambda* fixed (envelope)
+        norm2 = _link_row(grad[li, oi], J_a, J_b, li, lam[li, oi], J[m])
         # a link no joint moves (a robot's base) cannot change its S: its row would only
         # make the QP infeasible
         if norm2 > 1e-24:
