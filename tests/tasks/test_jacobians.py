@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import taskqp
@@ -100,20 +100,25 @@ def test_velocity_tasks_have_no_error(paper):
     assert LinkAvoidance(threshold=1e6).compute_error(s) is None
 
 
-def _fd_jacobian(paper, task, q, q_start, h=1e-6):
+def _fd_jacobian(paper, task, q, q_start, h=1e-4):
+    """The five-point stencil (error O(h^4)): a step large enough that rounding stays small
+    where the error is ill-conditioned (a frame task's log6 near a rotation of pi amplifies it:
+    a central difference at 1e-6 was off by 2.6e-6 there)."""
+    def e(dq):
+        return task.compute_error(state_at(paper, q + dq, 0.7, q_start=q_start))
+
     cols = []
     for i in range(len(q)):
-        dq = np.zeros_like(q)
-        dq[i] = h
-        ep = task.compute_error(state_at(paper, q + dq, 0.7, q_start=q_start))
-        em = task.compute_error(state_at(paper, q - dq, 0.7, q_start=q_start))
-        cols.append((ep - em) / (2 * h))
+        d = np.zeros_like(q)
+        d[i] = h
+        cols.append((-e(2 * d) + 8 * e(d) - 8 * e(-d) + e(-2 * d)) / (12 * h))
     return np.stack(cols, axis=-1)
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
 @settings(max_examples=15, deadline=None)
 @given(dq=st.lists(st.floats(-0.5, 0.5), min_size=7, max_size=7))
+@example(dq=[0.0, 0.0, 0.171875, 0.1328125, 0.0, 0.0, 0.0])  # a rotation error 7 mrad from pi
 def test_jacobian_is_the_derivative_of_the_error(paper, name, dq):
     task = CASES[name]()
     q_start = paper.q0
