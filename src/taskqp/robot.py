@@ -26,6 +26,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from .errors import ConfigError, FrameNotFound, RobotNotFound
+from .geometry.clearance import segment_point_distance
 from .geometry.fit import fit_capsules
 
 
@@ -413,7 +414,7 @@ def _capsules_from_geometry(geom: pin.GeometryModel, kind: str
             points.setdefault(j, []).append(world)
             names.setdefault(j, []).append(go.name)
     for name, j, c, r in spheres:  # a sphere a capsule of its joint holds adds nothing
-        held = any(p.joint == j and _segment_distance(p.a, p.b, c) + r <= p.radius + 1e-9
+        held = any(p.joint == j and segment_point_distance(p.a, p.b, c) + r <= p.radius + 1e-9
                    for p in prims)
         if not held:
             prims.append(Capsule(name, j, c, c.copy(), r))
@@ -444,14 +445,6 @@ def _vertices(shape: object) -> NDArray[np.float64] | None:
             if v.ndim == 2 and v.shape[1] == 3 and len(v):
                 return v
     return None
-
-
-def _segment_distance(a: NDArray[np.float64], b: NDArray[np.float64],
-                      p: NDArray[np.float64]) -> float:
-    u = b - a
-    uu = float(u @ u)
-    lam = min(max(float((p - a) @ u) / uu, 0.0), 1.0) if uu > 0 else 0.0
-    return float(np.linalg.norm(a + lam * u - p))
 
 
 def _capsules_from_joints(model: pin.Model, ee: str, radius: float) -> list[Capsule]:

@@ -183,12 +183,14 @@ class MeshJudge:
             the least clearance [m] over the control samples, and (K,) at the touching ones.
         """
         q, per_capsule, cen, rot = control
-        joints = np.array([c.joint for c in self.robot.capsules])
-        # each mesh's lower bound at each sample: its joint's capsules' clearance
-        bound = np.stack([per_capsule[:, joints == m.joint].min(axis=1)
-                          if np.any(joints == m.joint) else np.full(len(q), -np.inf)
-                          for m in self.meshes], axis=1) if self.robot.meshes_inside else \
-            np.full((len(q), len(self.meshes)), -np.inf)
+        # each mesh's lower bound at each sample: its joint's capsules' clearance, where the
+        # meshes lie inside their capsules (-inf, no bound, elsewhere)
+        bound = np.full((len(q), len(self.meshes)), -np.inf)
+        if self.robot.meshes_inside:
+            joints = np.array([c.joint for c in self.robot.capsules])
+            for mi, m in enumerate(self.meshes):
+                if np.any(joints == m.joint):
+                    bound[:, mi] = per_capsule[:, joints == m.joint].min(axis=1)
         best = math.inf
         done: dict[int, float] = {}
         for flat in np.argsort(bound, axis=None, kind="stable"):

@@ -143,20 +143,19 @@ def _obstacle_travel(res: Result, obstacles: list[Any]) -> NDArray[np.float64]:
     return 2.0 * (step + np.arccos(cos) * radius[None])
 
 
-def _margin_slack(res: Result, grid: Grid, j: int, margin: NDArray[np.float64]) -> float:
-    """The least clearance minus promised margin [m] over control samples and links, for
-    obstacle j. The batch clearance is exact only where it decides the minimum (elsewhere a
-    lower bound), so every entry that falls below its margin is measured exactly."""
+def _margin_slack(res: Result, grid: Grid, ctrl: NDArray[np.int64], j: int,
+                  margin: NDArray[np.float64]) -> float:
+    """The least clearance minus promised margin [m] over control samples (at ``ctrl`` in the
+    grid) and links, for obstacle j. The batch clearance is exact only where it decides the
+    minimum (elsewhere a lower bound), so every entry below its margin is measured exactly."""
     sc = res.scenario
     per = grid.per_capsule[:, :, j]
     slack = per - margin[None, :]
     ks, ls = np.nonzero(slack < 0.0)
     o = sc.obstacles[j]
     if len(ks) and not o.is_sphere:
-        a, b, _ = sc.robot.segments_batch(res.q[np.unique(ks)])
-        row = {k: i for i, k in enumerate(np.unique(ks))}
-        idx = np.array([row[k] for k in ks])
-        ctrl = np.searchsorted(grid.t, res.t)
+        samples, idx = np.unique(ks, return_inverse=True)
+        a, b, _ = sc.robot.segments_batch(res.q[samples])
         R, c = grid.rotation[ctrl[ks], j], grid.center[ctrl[ks], j]
         a_l = np.einsum("kji,kj->ki", R, a[idx, ls] - c)  # R^T (a - c)
         b_l = np.einsum("kji,kj->ki", R, b[idx, ls] - c)
@@ -206,6 +205,7 @@ def compute_metrics(res: Result, resolution: float = RESOLUTION) -> dict[str, An
     grid = fine_grid(res, resolution)
     t_fine, c_fine = grid.t, grid.clearance
     margins = _guaranteed_margins(res)  # (L, O) or None
+    ctrl = np.searchsorted(t_fine, res.t)  # the control samples within the grid
     judge = MeshJudge(robot, sc.obstacles) if robot.meshes and sc.obstacles else None
     obstacles = []
     for j, o in enumerate(sc.obstacles):
@@ -218,10 +218,8 @@ def compute_metrics(res: Result, resolution: float = RESOLUTION) -> dict[str, An
         if margins is not None:
             # what the barrier promises each link, and how it held at the control samples
             entry["margin"] = float(margins[:, j].min())
-            entry["margin_slack"] = _margin_slack(res, grid, j, margins[:, j])
+            entry["margin_slack"] = _margin_slack(res, grid, ctrl, j, margins[:, j])
         if judge is not None:
-            T = len(res.q)
-            ctrl = np.searchsorted(t_fine, res.t)  # the control samples within the grid
             touch = np.flatnonzero(c_fine[:, j] <= 0.0)
             best, at = judge.search(
                 (res.q, grid.per_capsule[:, :, j], grid.center[ctrl, j], grid.rotation[ctrl, j]),
@@ -230,7 +228,6 @@ def compute_metrics(res: Result, resolution: float = RESOLUTION) -> dict[str, An
             mesh[touch] = at
             entry["min_clearance_meshes"] = float(min(best, at.min(initial=np.inf)))
             entry["collision_intervals_meshes"] = intervals(t_fine, mesh < 0.0)
-            assert T == len(ctrl)
         obstacles.append(entry)
     lo, hi = robot.q_lower, robot.q_upper
     excess = np.maximum(np.maximum(res.q - hi, lo - res.q), 0.0)

@@ -89,18 +89,21 @@ class PseudoDistance(Barrier):
                               "0 (lambda* alone) or an integer >= 2 (points along each link)")
         real("PseudoDistance.points_zone", self.points_zone, "an S (points below it get rows)")
         self._lams = np.linspace(0.0, 1.0, int(self.points)) if self.points else np.zeros(0)
+        self._checked: NDArray[np.float64] | None = None  # margin bounds known to fit below
 
     def pair_bounds(self, field: PairField) -> NDArray[np.float64]:
         """(L, O) the S bound of every pair (made once per field and setting)."""
         if self.bound is not None:
             return field.uniform_bounds(float(self.bound))
         margin = DEFAULT_MARGIN if self.margin is None else float(self.margin)
-        out = field.margin_bounds(margin)
-        if out.size and float(out.max()) >= self.activation:
-            raise ConfigError("PseudoDistance.margin", margin,
-                              f"a margin whose S bound (up to {float(out.max()):.3g}) is below "
-                              f"activation = {self.activation}: lower the margin or raise "
-                              "the activation")
+        out = field.margin_bounds(margin)  # the same array for the same field and margin
+        if out is not self._checked:  # checked once, not every cycle
+            if out.size and float(out.max()) >= self.activation:
+                raise ConfigError("PseudoDistance.margin", margin,
+                                  f"a margin whose S bound (up to {float(out.max()):.3g}) is "
+                                  f"below activation = {self.activation}: lower the margin or "
+                                  "raise the activation")
+            self._checked = out
         return out
 
     @property

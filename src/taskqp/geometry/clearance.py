@@ -21,7 +21,7 @@ from .convex import capsule_clearance
 from .hyperquadric import Hyperquadric
 
 
-def _segment_point_distance(
+def segment_point_distance(
     a: NDArray[np.float64], b: NDArray[np.float64], p: NDArray[np.float64]
 ) -> NDArray[np.float64]:
     """Distance from segments a->b (..., 3) to points p (..., 3), broadcast."""
@@ -54,7 +54,7 @@ def clearance(
     T, L, _ = a.shape
     out = np.empty((T, L, len(obstacles)))
     for j, o in enumerate(obstacles):
-        d = _segment_point_distance(a, b, o.center[None, None, :]) - radii[None, :]
+        d = segment_point_distance(a, b, o.center[None, None, :]) - radii[None, :]
         if o.is_sphere:
             out[:, :, j] = d - o.semi_axes[0]
             continue

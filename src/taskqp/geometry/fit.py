@@ -29,6 +29,8 @@ import coal
 import numpy as np
 from numpy.typing import NDArray
 
+from .clearance import segment_point_distance
+
 MAX_CAPSULES = 3
 SPLIT_GAIN = 0.75  # keep a split when the parts' volume is at most this share of one capsule's
 QUANTILES = (0.25, 0.5, 0.75)
@@ -52,10 +54,7 @@ class FittedCapsule:
 
     def distance(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
         """Distance (N,) [m] of points (N, 3) from the segment a -> b (not the surface)."""
-        u = self.b - self.a
-        uu = float(u @ u)
-        lam = np.clip((points - self.a) @ u / uu, 0.0, 1.0) if uu > 0 else np.zeros(len(points))
-        return np.linalg.norm(self.a + lam[:, None] * u - points, axis=1)
+        return segment_point_distance(self.a, self.b, points)
 
 
 def fit_capsules(points: NDArray[np.float64], max_capsules: int = MAX_CAPSULES

@@ -128,10 +128,9 @@ class Hyperquadric:
 
     def gradient(self, x: ArrayLike, radius: float = 0.0) -> NDArray[np.float64]:
         """dS/dx at points x (..., 3) [1/m]; shape (..., 3)."""
-        _, log_f, log_a, h = self._log_terms(x, radius)
+        _, log_f, log_a, h, u = self._log_terms(x, radius)
         emax = float(self.exponents.max())
         e2 = 2.0 * self.exponents
-        u = (np.asarray(x, float) - self.center) @ self.rotation
         with np.errstate(divide="ignore", invalid="ignore"):
             g = (e2 / emax) * np.exp(log_f[..., None] * (1.0 / emax - 1.0)
                                      + (e2 - 1.0) * log_a) * np.sign(u) / h
@@ -140,9 +139,9 @@ class Hyperquadric:
 
     def _log_terms(self, x: ArrayLike, radius: float
                    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
-                              NDArray[np.float64]]:
-        """S, log F, log |u/h| (..., 3) and the inflated axes, through logarithms (no
-        overflow for steep shapes and far points)."""
+                              NDArray[np.float64], NDArray[np.float64]]:
+        """S, log F, log |u/h| (..., 3), the inflated axes and u = R^T (x - c) (..., 3),
+        through logarithms (no overflow for steep shapes and far points)."""
         u = (np.asarray(x, float) - self.center) @ self.rotation
         h = self.inflated_axes(radius)
         with np.errstate(divide="ignore"):
@@ -154,4 +153,4 @@ class Hyperquadric:
             log_f = safe + np.log(np.exp(terms - safe[..., None]).sum(axis=-1))
         log_f = np.where(np.isfinite(top), log_f, -np.inf)
         S = np.exp(log_f / float(self.exponents.max())) - 1.0
-        return S, log_f, log_a, h
+        return S, log_f, log_a, h, u
