@@ -15,7 +15,7 @@ from taskqp.constraints import PseudoDistance
 from taskqp.geometry.hyperquadric import MAX_EXPONENT
 
 MARGIN = 0.005
-DEFICIT = 1e-5  # [m] what the discrete-time barrier may lose of the margin (measured: 3.4 um)
+DEFICIT = 1e-5  # [m] what the discrete-time barrier may lose (benchmarks.exponents: 3 um)
 FACING = {"face": np.eye(3), "edge": Rotation.from_euler("z", 45, degrees=True).as_matrix()}
 
 

@@ -30,8 +30,8 @@ VELOCITY_TOL = 1e-6  # relative: |q_dot| <= v_max (1 + tol)
 #: fall between them; scenes whose clearance comes that close are counted as near misses
 RESOLUTION = 1e-3
 POSITION_TOL = 1e-6  # [rad]
-MARGIN_DEFICIT = 1e-5  # [m] what the discrete-time barrier may lose of its margin (measured
-#                        3.4 um on steep boxes, tests/test_exponents.py)
+MARGIN_DEFICIT = 1e-5  # [m] what the discrete-time barrier may lose of its margin at 1 ms
+#                        (3 um on steep boxes: python -m benchmarks.exponents)
 
 
 def specs(n: int, seed: int, robots: Sequence[str], tasks: str = "qp", dt: float = 0.01,
