@@ -2,8 +2,8 @@
 
 Level 1 tracks the reference (feed-forward, error feedback, dynamic repulsion on the end
 effector) with a little joint damping; level 2 spends the remaining freedom on staying near the
-start posture. The pseudo-distance (eq. 11) and the joint position, velocity and acceleration
-limits are hard constraints.
+start posture. The pseudo-distance (eq. 11), self-collision and the joint position, velocity
+and acceleration limits are hard constraints.
 Why these numbers: docs/tuning.md.
 """
 
@@ -13,6 +13,7 @@ from taskqp.constraints import (
     JointPositionLimits,
     JointVelocityLimits,
     PseudoDistance,
+    SelfCollision,
 )
 from taskqp.tasks import AdaptiveGain, Damping, DynamicRepulsion, Posture, Tracking
 
@@ -38,6 +39,9 @@ def stack(scenario):
             # docs/geometry.md), kept at lambda* and at five points along each link (the ends,
             # quarters and middle: a long link sliding past a steep box, docs/reliability.md)
             PseudoDistance(margin=0.005, activation=D_PM, gain=50.0, points=5),
+            # 10 mm between the robot's own capsules (the pairs robot.self_pairs checks: not
+            # neighbours, not disabled by its SRDF), rows for pairs closer than 8 cm
+            SelfCollision(margin=0.01, activation=0.08, gain=50.0),
             JointPositionLimits(gain=20.0),
             JointVelocityLimits(),
             JointAccelerationLimits(a_max=50.0),  # rad/s^2

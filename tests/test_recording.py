@@ -55,3 +55,42 @@ def test_a_moving_obstacle_moves_in_the_recording(tmp_path):
                for c in ch.to_record_batch().column("Ellipsoids3D:centers").to_pylist()]
     ys = [float(np.asarray(c)[0][1]) for c in centers]
     assert ys[0] > ys[-1] + 0.1  # it moved along -y (0.3 m/s for half a second)
+
+
+def test_self_collision_pairs_and_the_tool_frame_are_recorded(tmp_path):
+    """The folding Panda: the close capsule pairs appear as segments (red within the margin),
+    the least self clearance is plotted beside the margin, the tool frame has three axes."""
+    sc = taskqp.load_scenario("panda_self_collision", duration=2.0)
+    res = taskqp.simulate(sc, taskqp.load_stack("qp", sc), compute_metrics=False)
+    reader = rc.RrdReader(str(record(res, tmp_path / "run.rrd")))
+    chunks = defaultdict(list)
+    for ch in reader.stream():
+        if not ch.is_static:
+            chunks[ch.entity_path].append(ch.to_record_batch())
+    n = len(range(0, sc.steps, ARM_EVERY))
+    least = np.array([v[0] for b in chunks["/plots/self_clearance"]
+                      for v in b.column("Scalars:scalars").to_pylist()])
+    assert len(least) == n
+    assert least.min() > 0.01 - 1e-4 and least.min() < 0.012  # it reaches its margin
+    colors = [c for b in chunks["/world/self_pairs"]
+              for row in b.column("LineStrips3D:colors").to_pylist() if row for c in row]
+    assert colors and any(c == 0xDC1E1EFF for c in colors)  # red: a pair at its margin
+    axes = [row for b in chunks["/world/ee_frame"]
+            for row in b.column("Arrows3D:vectors").to_pylist()]
+    assert len(axes) == n and all(len(r) == 3 for r in axes)
+    assert np.allclose(np.linalg.norm(np.asarray(axes[0]), axis=1), 0.08)
+
+
+def test_the_camera_frames_the_whole_scene():
+    from taskqp.app.recording import framing
+
+    pts = np.array([[0.0, 0.0, 0.0], [0.8, 0.4, 1.2], [-0.3, 0.1, 0.5]])
+    eye = framing(pts)
+    target = np.asarray(eye.look_target.as_arrow_array().to_pylist()[0])
+    position = np.asarray(eye.position.as_arrow_array().to_pylist()[0])
+    assert np.allclose(target, 0.5 * (pts.min(axis=0) + pts.max(axis=0)))
+    # far enough that a 60-degree view cone from the camera holds every point
+    for p in pts:
+        v, w = p - position, target - position
+        cos = v @ w / np.linalg.norm(v) / np.linalg.norm(w)
+        assert cos > np.cos(np.radians(30))

@@ -40,7 +40,7 @@ from .errors import (
 from .geometry import Hyperquadric
 from .guard import OutputGuard
 from .motion import ConstantVelocity, Motion, constant_velocity
-from .reference import Circle
+from .reference import Circle, Line
 from .robot import RobotModel, load_robot
 from .stack import Stack
 from .state import CycleState
@@ -86,6 +86,7 @@ def __getattr__(name: str) -> Any:
 
 __all__ = [
     "Circle",
+    "Line",
     "ConstantVelocity",
     "ConfigError",
     "Controller",

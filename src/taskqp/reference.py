@@ -100,3 +100,43 @@ def _circle(t, center, radius, period, theta0, constant):
     x[0], x[1], x[2] = center[0] + radius * c, center[1] + radius * sn, center[2]
     v[0], v[1], v[2] = -radius * sn * w, radius * c * w, 0.0
     return x, v
+
+
+@dataclass(frozen=True)
+class Line:
+    """A straight segment from ``start`` to ``goal`` in ``duration`` seconds, then held at the
+    goal: x_d = start + s(t / duration) (goal - start).
+
+    Attributes:
+        start, goal: (3,) [m].
+        duration: time to travel it [s].
+        timing: ``"smooth"`` (default: rest to rest) or ``"constant"`` speed.
+        delay: time [s] the reference holds ``start`` before it sets off.
+    """
+
+    start: NDArray[np.float64]
+    goal: NDArray[np.float64]
+    duration: float
+    timing: Timing = "smooth"
+    delay: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "start", numbers("reference.start", self.start, (3,), "m"))
+        object.__setattr__(self, "goal", numbers("reference.goal", self.goal, (3,), "m"))
+        if not (math.isfinite(self.duration) and self.duration > 0):
+            raise ConfigError("reference.duration", self.duration, "a positive duration [s]")
+        if not (math.isfinite(self.delay) and self.delay >= 0):
+            raise ConfigError("reference.delay", self.delay, "a duration >= 0 [s]")
+        if self.timing not in ("smooth", "constant"):
+            raise ConfigError("reference.timing", self.timing, "'smooth' or 'constant'")
+
+    def __call__(self, t: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(x_d (3,) [m], xd_dot (3,) [m/s]) at t [s]: new arrays."""
+        s, ds = timing_law((float(t) - self.delay) / self.duration, self.timing)
+        if t < self.delay:
+            ds = 0.0
+        d = self.goal - self.start
+        return self.start + s * d, (ds / self.duration) * d
+
+    def sample(self, ts: ArrayLike) -> NDArray[np.float64]:
+        return np.array([self(float(t))[0] for t in np.asarray(ts)])

@@ -28,6 +28,8 @@ from numpy.typing import NDArray
 from .errors import ConfigError, FrameNotFound, RobotNotFound
 from .geometry.clearance import segment_point_distance
 from .geometry.fit import fit_capsules
+from .self_pairs import SelfPairs
+from .self_pairs import select as select_self_pairs
 
 
 class GeometryWarning(UserWarning):
@@ -67,6 +69,8 @@ class Capsule:
         joint: Pinocchio joint index the segment moves with.
         a, b: (3,) endpoints in that joint's frame [m].
         radius: [m].
+        links: the URDF links whose geometry the capsule covers (for an SRDF's disabled
+            pairs; empty where unknown).
     """
 
     name: str
@@ -74,6 +78,7 @@ class Capsule:
     a: NDArray[np.float64]
     b: NDArray[np.float64]
     radius: float
+    links: tuple[str, ...] = ()
 
     @property
     def length(self) -> float:
@@ -150,6 +155,8 @@ class RobotModel:
             (fitted)", "visual meshes (fitted)", "joint origins (a guess)", ...).
         meshes: the URDF's collision meshes (empty where it has none).
         meshes_inside: every mesh lies inside its joint's capsules (they were fitted to it).
+        srdf: the SRDF whose disabled pairs self-collision leaves out, or None
+            (:mod:`taskqp.self_pairs`); :attr:`self_pairs` the pairs it checks.
     """
 
     def __init__(
@@ -162,8 +169,11 @@ class RobotModel:
         geometry: str = "given",
         meshes: Sequence[LinkMesh] = (),
         meshes_inside: bool = False,
+        srdf: Path | None = None,
     ) -> None:
         self.name = name
+        self.srdf = srdf
+        self._self_pairs: SelfPairs | None = None
         self.geometry = geometry
         self.meshes = list(meshes)
         self.meshes_inside = meshes_inside
@@ -220,6 +230,13 @@ class RobotModel:
         return chain + float(max(local))
 
     @property
+    def self_pairs(self) -> SelfPairs:
+        """The capsule pairs self-collision checks (:mod:`taskqp.self_pairs`; made once)."""
+        if self._self_pairs is None:
+            self._self_pairs = select_self_pairs(self.model, self.capsules, self.srdf)
+        return self._self_pairs
+
+    @property
     def radii(self) -> NDArray[np.float64]:
         return np.array([c.radius for c in self.capsules])
 
@@ -235,7 +252,8 @@ class RobotModel:
         caps = [dataclasses.replace(c, radius=float(ri))
                 for c, ri in zip(self.capsules, r, strict=True)]
         return RobotModel(self.name, self.model, caps, self.ee_frame, self.urdf_path,
-                          f"{self.geometry}, radius set to {radius}", self.meshes, False)
+                          f"{self.geometry}, radius set to {radius}", self.meshes, False,
+                          self.srdf)
 
     def ee_position(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """End-effector position (3,) [m] at q (nq,)."""
@@ -271,6 +289,7 @@ def load_robot(
     ee_frame: str | None = None,
     link_radius: float | None = None,
     locked_joints: Sequence[str] | None = None,
+    srdf: str | Path | None = None,
 ) -> RobotModel:
     """Load a robot by built-in name, example-robot-data name or URDF path.
 
@@ -281,6 +300,9 @@ def load_robot(
         link_radius: radius [m] for every capsule; default: the URDF's collision radii, or
             0.05 m for capsules built from joint origins.
         locked_joints: joints to hold at their neutral value (e.g. gripper fingers).
+        srdf: an SRDF whose disabled collision pairs self-collision leaves out; default: the
+            one example-robot-data ships for the robot, or ``../srdf/NAME.srdf`` beside a
+            URDF file; else none (:mod:`taskqp.self_pairs` says the rule used then).
     """
     key = str(name_or_path)
     path: Path | None
@@ -316,11 +338,32 @@ def load_robot(
                       "links; their capsules are segments between joint origins (of 5 cm radius "
                       "unless link_radius is given), a guess that need not cover the real "
                       "links: use a URDF with collision geometry", GeometryWarning, stacklevel=2)
+    srdf_path = _srdf_beside(path, name)
+    if srdf is not None:
+        srdf_path = Path(srdf)
+        if not srdf_path.is_file():
+            raise ConfigError("srdf", str(srdf), "an existing SRDF file")
     robot = RobotModel(name, model, caps, ee, path, source, meshes,
-                       meshes_inside="collision meshes (fitted)" in source)
+                       meshes_inside="collision meshes (fitted)" in source, srdf=srdf_path)
     if link_radius is not None:
         robot = robot.with_link_radius(link_radius)
     return robot
+
+
+def _srdf_beside(urdf: Path, name: str) -> Path | None:
+    """``../srdf/STEM.srdf`` from a URDF's folder (how example-robot-data lays them out): STEM
+    the robot's name or the URDF's stem without ``_collision``, else that name with its last
+    ``_word`` parts dropped one by one (``ur5_robot`` finds ``ur5.srdf``)."""
+    folder = urdf.parent.parent / "srdf"
+    if not folder.is_dir():
+        return None
+    for stem in dict.fromkeys((name, urdf.stem.removesuffix("_collision"))):
+        while stem:
+            candidate = folder / f"{stem}.srdf"
+            if candidate.is_file():
+                return candidate
+            stem = stem.rpartition("_")[0]
+    return None
 
 
 _CAPSULES: dict[tuple[str, int, tuple[str, ...], str],
@@ -341,9 +384,10 @@ def _link_capsules(path: Path, lock: tuple[str, ...], model: pin.Model, ee: str
         meshes: list[LinkMesh] = []
         for kind, label in ((pin.GeometryType.COLLISION, "collision"),
                             (pin.GeometryType.VISUAL, "visual")):
-            geom = _geometry_model(path, kind, lock)
-            if geom is not None:
-                caps, source = _capsules_from_geometry(geom, label)
+            built = _geometry_model(path, kind, lock)
+            if built is not None:
+                geom = built[1]
+                caps, source = _capsules_from_geometry(built[0], geom, label)
                 if label == "collision":
                     meshes = _meshes(geom)
             if caps:
@@ -374,38 +418,41 @@ def _build_geometry(model: pin.Model, path: Path, kind: pin.GeometryType
 
 
 def _geometry_model(path: Path, kind: pin.GeometryType, locked: Sequence[str]
-                    ) -> pin.GeometryModel | None:
-    """The URDF's geometry of ``kind`` on the (possibly reduced) model: built on the full model,
-    then reduced with the same locked joints."""
+                    ) -> tuple[pin.Model, pin.GeometryModel] | None:
+    """The URDF's geometry of ``kind`` on the (possibly reduced) model, and that model: built
+    on the full model, then reduced with the same locked joints."""
     full = pin.buildModelFromUrdf(str(path))
     geom = _build_geometry(full, path, kind)
     if geom is None or not locked:
-        return geom
+        return None if geom is None else (full, geom)
     ids = [full.getJointId(j) for j in locked]
-    _, geom = pin.buildReducedModel(full, geom, ids, pin.neutral(full))
-    return geom
+    reduced, geom = pin.buildReducedModel(full, geom, ids, pin.neutral(full))
+    return reduced, geom
 
 
-def _capsules_from_geometry(geom: pin.GeometryModel, kind: str
+def _capsules_from_geometry(model: pin.Model, geom: pin.GeometryModel, kind: str
                             ) -> tuple[list[Capsule], str]:
     """Capsules of every geometry object, and what they came from. Those on the base (joint 0)
     are kept: no joint moves them, so the barrier drops their rows, but a scene with an
     obstacle in the base is judged a collision."""
     prims: list[Capsule] = []
-    spheres: list[tuple[str, int, NDArray[np.float64], float]] = []
+    spheres: list[tuple[str, int, NDArray[np.float64], float, str]] = []
     points: dict[int, list[NDArray[np.float64]]] = {}
     names: dict[int, list[str]] = {}
+    links: dict[int, list[str]] = {}
+    nframes = len(model.frames)
     for go in geom.geometryObjects:
         j = int(go.parentJoint)
+        link = model.frames[go.parentFrame].name if 0 <= go.parentFrame < nframes else ""
         shape, M = go.geometry, go.placement
         if isinstance(shape, (coal.Cylinder, coal.Capsule)):
             hl = float(shape.halfLength)
             a = M.act(np.array([0.0, 0.0, -hl]))
             b = M.act(np.array([0.0, 0.0, hl]))
-            prims.append(Capsule(go.name, j, a, b, float(shape.radius)))
+            prims.append(Capsule(go.name, j, a, b, float(shape.radius), (link,)))
         elif isinstance(shape, coal.Sphere):
             spheres.append((go.name, j, np.array(M.translation, dtype=float),
-                            float(shape.radius)))
+                            float(shape.radius), link))
         else:
             local = _vertices(shape)
             if local is None:
@@ -413,18 +460,20 @@ def _capsules_from_geometry(geom: pin.GeometryModel, kind: str
             world = local @ np.asarray(M.rotation).T + np.asarray(M.translation)
             points.setdefault(j, []).append(world)
             names.setdefault(j, []).append(go.name)
-    for name, j, c, r in spheres:  # a sphere a capsule of its joint holds adds nothing
+            if link not in links.setdefault(j, []):
+                links[j].append(link)
+    for name, j, c, r, link in spheres:  # a sphere a capsule of its joint holds adds nothing
         held = any(p.joint == j and segment_point_distance(p.a, p.b, c) + r <= p.radius + 1e-9
                    for p in prims)
         if not held:
-            prims.append(Capsule(name, j, c, c.copy(), r))
+            prims.append(Capsule(name, j, c, c.copy(), r, (link,)))
     fitted: list[Capsule] = []
     for j, pts in points.items():
         base = names[j][0] if len(names[j]) == 1 else f"{names[j][0]}+{len(names[j]) - 1}"
         fits = fit_capsules(np.vstack(pts))
         for k, fc in enumerate(fits):
             label = base if len(fits) == 1 else f"{base}#{k}"
-            fitted.append(Capsule(label, j, fc.a, fc.b, fc.radius))
+            fitted.append(Capsule(label, j, fc.a, fc.b, fc.radius, tuple(links[j])))
     caps = sorted(prims + fitted, key=lambda c: c.joint)
     parts = ([f"{kind} primitives"] if prims else []) + (
         [f"{kind} meshes (fitted)"] if fitted else [])

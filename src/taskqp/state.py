@@ -23,6 +23,8 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from .geometry import PairField, PairState
+from .geometry.capsule_pairs import SelfPairState
+from .geometry.capsule_pairs import evaluate as self_pair_distances
 from .kernels import kernel
 from .robot import RobotModel
 from .world import World
@@ -46,6 +48,8 @@ class CycleState:
         x_ee (3,), J_ee (3, nv): end-effector position [m] and Jacobian;
         a, b (L, 3), J_a, J_b (L, 3, nv): capsule endpoints and their Jacobians;
         pairs: :class:`~taskqp.geometry.PairState` of every link x obstacle pair;
+        self_pairs: :class:`~taskqp.geometry.capsule_pairs.SelfPairState` of every checked
+        pair of the robot's own capsules (robot.self_pairs);
         :meth:`closest_pair`, :meth:`ee_pseudo_distance`, :meth:`frame_placement`,
         :meth:`frame_jacobian`, :meth:`memo`; :attr:`last_step` (the previous cycle's pair S
         and the joint step since, which the controller records with :meth:`finish`).
@@ -77,6 +81,8 @@ class CycleState:
         self._xd_dot = np.zeros(3)
         self._kin = False
         self._pairs: PairState | None = None
+        self._self: SelfPairState | None = None
+        self._radii = np.ascontiguousarray(robot.radii, dtype=float)
         self._rates: NDArray[np.float64] | None = None
         self._still: NDArray[np.float64] | None = None
         self._ee_pd: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
@@ -108,6 +114,7 @@ class CycleState:
         self._qd = qdot_measured
         self._kin = False
         self._pairs = None
+        self._self = None
         self._rates = None
         self._ee_pd = None
         self._box = (self._no_box, self._no_box)
@@ -278,6 +285,18 @@ class CycleState:
                 _freeze(p.S, p.lam, p.point, p.grad, p.S_min)
             self._pairs = p
         return self._pairs
+
+    @property
+    def self_pairs(self) -> SelfPairState:
+        """Every checked pair of the robot's own capsules (robot.self_pairs): clearance, the
+        closest points and the normal between them (geometry.capsule_pairs)."""
+        if self._self is None:
+            sp = self.robot.self_pairs
+            p = self_pair_distances(self.a, self.b, sp.first, sp.second, self._radii)
+            if self.read_only:
+                _freeze(p.clearance, p.s, p.t, p.p, p.q, p.normal)
+            self._self = p
+        return self._self
 
     @property
     def pair_rates(self) -> NDArray[np.float64]:

@@ -14,8 +14,9 @@ from taskqp.constraints import joint_acceleration_limit as jal
 from taskqp.constraints import joint_position_limit as jpl
 from taskqp.constraints import joint_velocity_limit as jvl
 from taskqp.constraints import pseudo_distance as pd
+from taskqp.constraints import self_collision as sc
 from taskqp.controllers import projection, qp
-from taskqp.geometry import segment
+from taskqp.geometry import capsule_pairs, segment
 from taskqp.tasks import repulsion, tracking
 
 from . import twins
@@ -464,6 +465,43 @@ def test_points_along_links_and_their_barriers(seed, L, n_obs, max_pairs, nv, n,
         close(g, w)
 
 
+@EX
+@given(seed=seeds, L=st.integers(2, 9), nv=st.integers(1, 8), max_pairs=st.integers(1, 6),
+       kind=st.sampled_from(["none", "fast", "slow", "free", "outside"]))
+def test_capsule_pairs_and_self_collision_rows(seed, L, nv, max_pairs, kind):
+    rng = np.random.default_rng(seed)
+    a = rng.normal(0, 0.3, (L, 3))
+    b = a + rng.normal(0, 0.2, (L, 3))
+    b[0] = a[0]  # a sphere
+    if L > 3:  # parallel and crossing axes
+        b[1] = a[1] + 0.5 * (b[2] - a[2])
+        a[3] = 0.5 * (a[2] + b[2]) - 0.3 * (b[3] - a[3])
+    first, second = np.triu_indices(L, 1)
+    first, second = first.astype(np.int64), second.astype(np.int64)
+    radius = rng.uniform(0.01, 0.1, L)
+    got = capsule_pairs._pairs(a, b, first, second, radius)
+    want = twins.capsule_pairs(a, b, first, second, radius)
+    close(got[0], want[0], 1e-7)  # the clearance (the minimiser may differ where not unique)
+    close(np.linalg.norm(got[3] - got[4], axis=1), np.linalg.norm(want[3] - want[4], axis=1),
+          1e-7)
+    assert np.all((got[1] >= 0) & (got[1] <= 1) & (got[2] >= 0) & (got[2] <= 1))
+    c, s, t, _, _, n = got
+    J_a, J_b = rng.normal(size=(L, 3, nv)), rng.normal(size=(L, 3, nv))
+    J_a[0] = J_b[0] = J_a[1] = J_b[1] = 0.0  # capsules no joint moves: pair 0-1 is dropped
+    close(sc._active(c, 0.2, max_pairs), twins.self_active(c, 0.2, max_pairs))
+    _, _, _, lb, ub, prev = _last(rng, L, 1, nv, kind)
+    args = (c, s, t, n, first, second, J_a, J_b, 0.2, max_pairs, 0.01, lb, ub, prev, 0.4,
+            50.0, 0.01)
+    for g, w in zip(sc._barriers(*args), twins.self_barriers(*args), strict=True):
+        close(g, w)
+    for g, w in zip(sc._rows(*args), twins.self_rows(*args), strict=True):
+        close(g, w)
+    h, J, h_t = twins.self_barriers(*args)
+    for g, w in zip(pd.as_rows(h.copy(), J.copy(), h_t, 50.0), (-J, 50.0 * h + h_t),
+                    strict=True):
+        close(g, w)
+
+
 TESTED = {
     "segment._value", "segment._slope", "segment._minimiser", "segment._local",
     "segment._world", "segment._pairs", "segment._points", "state._points_and_jacobians",
@@ -477,7 +515,8 @@ TESTED = {
     "convex._capsule_clearances", "segment._along", "segment._at", "pseudo_distance._nearest",
     "pseudo_distance._sample_barriers", "pseudo_distance._link_row", "pseudo_distance._missed",
     "pseudo_distance._braking", "dense.matmul", "dense.gram", "dense.matvec", "dense.tmatvec",
-    "dense.spd_solve",
+    "dense.spd_solve", "capsule_pairs._clamp01", "capsule_pairs._pairs", "self_collision._active",
+    "self_collision._barriers", "self_collision._rows", "pseudo_distance.as_rows",
 }
 
 

@@ -446,6 +446,69 @@ def convex_capsule_clearances(a, b, radii, center, rotation, h, e2):
                      for k in range(len(a))])
 
 
+# -- geometry/capsule_pairs.py and constraints/self_collision.py ------------------------------
+def _project(a, b, p):
+    """lambda in [0, 1] of the point of segment a -> b nearest p."""
+    u = b - a
+    uu = u @ u
+    return 0.0 if uu <= 1e-12 else float(np.clip((p - a) @ u / uu, 0.0, 1.0))
+
+
+def capsule_pair(a1, b1, a2, b2):
+    """(s, t) minimising |a1 + s d1 - (a2 + t d2)| over [0, 1]^2 by enumeration: the
+    stationary point of the quadratic if it lies inside the square, and each edge's best
+    point (one parameter at 0 or 1, the other the projection); the nearest candidate."""
+    d1, d2 = b1 - a1, b2 - a2
+    cands = []
+    M = np.array([[d1 @ d1, -(d1 @ d2)], [-(d1 @ d2), d2 @ d2]])
+    if abs(np.linalg.det(M)) > 1e-12 * max(1e-30, M[0, 0] * M[1, 1]):
+        s, t = np.linalg.solve(M, np.array([-(d1 @ (a1 - a2)), d2 @ (a1 - a2)]))
+        if 0 <= s <= 1 and 0 <= t <= 1:
+            cands.append((s, t))
+    for s in (0.0, 1.0):
+        cands.append((s, _project(a2, b2, a1 + s * d1)))
+    for t in (0.0, 1.0):
+        cands.append((_project(a1, b1, a2 + t * d2), t))
+    return min(cands, key=lambda st: np.linalg.norm(a1 + st[0] * d1 - a2 - st[1] * d2))
+
+
+def capsule_pairs(a, b, first, second, radius):
+    """(clearance, s, t, p, q, normal) of every pair by :func:`capsule_pair`."""
+    st = np.array([capsule_pair(a[i], b[i], a[j], b[j])
+                   for i, j in zip(first, second, strict=True)])
+    st = st.reshape(-1, 2)
+    s, t = st[:, 0], st[:, 1]
+    p = a[first] + s[:, None] * (b[first] - a[first])
+    q = a[second] + t[:, None] * (b[second] - a[second])
+    dist = np.linalg.norm(p - q, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        n = np.where(dist[:, None] > 0, (p - q) / dist[:, None], 0.0)
+    return dist - radius[first] - radius[second], s, t, p, q, n
+
+
+def self_active(clearance, activation, max_pairs):
+    return nearest(clearance[None, :], activation, max_pairs)
+
+
+def self_barriers(clearance, s, t, normal, first, second, J_a, J_b, activation, max_pairs,
+                  margin, lb, ub, prev, share, rate, dt):
+    """h = c - margin, dh/dq = n^T (J_P - J_Q), dh/dt = -braking, of the active pairs."""
+    cand = self_active(clearance, activation, max_pairs)
+    i, j = first[cand], second[cand]
+    J_P = (1 - s[cand])[:, None, None] * J_a[i] + s[cand][:, None, None] * J_b[i]
+    J_Q = (1 - t[cand])[:, None, None] * J_a[j] + t[cand][:, None, None] * J_b[j]
+    J = np.einsum("kd,kdn->kn", normal[cand], J_P - J_Q)
+    keep = np.sum(J * J, axis=1) > 1e-24
+    J, h = J[keep], clearance[cand][keep] - margin
+    h_t = np.array([-braking(J[m], h[m], lb, ub, prev, share, rate, dt) for m in range(len(h))])
+    return h, J.reshape(-1, J_a.shape[2]), h_t.reshape(-1)
+
+
+def self_rows(*args):
+    h, J, h_t = self_barriers(*args)
+    return -J, args[-2] * h + h_t
+
+
 # -- dense (taskqp.dense) -----------------------------------------------------------------------
 def matmul(A, B):
     return A @ B

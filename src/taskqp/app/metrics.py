@@ -21,8 +21,10 @@ from numpy.typing import NDArray
 
 from ..geometry import capsule_clearance, clearance
 from .mesh_judge import MeshJudge
+from .self_judge import SelfJudge
 
 if TYPE_CHECKING:
+    from ..robot import RobotModel
     from .result import Result
 
 RESOLUTION = 1e-4  # [m] largest capsule motion between two evaluated samples of a close cycle
@@ -192,6 +194,27 @@ def intervals(t: NDArray[np.float64], bad: NDArray[np.bool_]) -> list[list[float
     return [[float(t[i]), float(t[j])] for i, j in zip(starts, stops, strict=False)]
 
 
+def self_collision_metrics(robot: RobotModel, t: NDArray[np.float64], qs: NDArray[np.float64],
+                           margin: float | None, resolution: float) -> dict[str, Any]:
+    """The ``self_collision`` entry of metrics.json (docs/metrics.md)."""
+    pairs = robot.self_pairs
+    judge = SelfJudge(robot)
+    tt, fine, per = judge.judge(t, qs, resolution)
+    entry: dict[str, Any] = {"pairs": len(pairs), "rule": pairs.rule, "min_clearance": None,
+                             "closest_pair": None, "collision_intervals": [],
+                             "margin": margin, "margin_slack": None}
+    if len(pairs):
+        least = fine.min(axis=1)
+        k, p = np.unravel_index(int(np.argmin(fine)), fine.shape)
+        caps = robot.capsules
+        entry["min_clearance"] = float(fine[k, p])
+        entry["closest_pair"] = [caps[int(pairs.first[p])].name, caps[int(pairs.second[p])].name]
+        entry["collision_intervals"] = intervals(tt, least < 0.0)
+        if margin is not None:
+            entry["margin_slack"] = float(per.min()) - float(margin)
+    return entry
+
+
 def compute_metrics(res: Result, resolution: float = RESOLUTION, budget: float = BUDGET
                     ) -> dict[str, Any]:
     """The metrics.json dictionary; ``resolution`` [m]: see :func:`fine_clearance`; ``budget``
@@ -233,6 +256,12 @@ def compute_metrics(res: Result, resolution: float = RESOLUTION, budget: float =
             entry["min_clearance_meshes"] = float(min(best, at.min(initial=np.inf)))
             entry["collision_intervals_meshes"] = intervals(t_fine, mesh < 0.0)
         obstacles.append(entry)
+    from ..constraints import SelfCollision
+
+    selfc = [c for c in stack.constraints if isinstance(c, SelfCollision)]
+    self_entry = self_collision_metrics(
+        robot, res.t, res.q, max(float(c.margin) for c in selfc) if selfc else None,
+        resolution)
     lo, hi = robot.q_lower, robot.q_upper
     excess = np.maximum(np.maximum(res.q - hi, lo - res.q), 0.0)
     excess = np.where(np.isfinite(excess), excess, 0.0)
@@ -273,10 +302,13 @@ def compute_metrics(res: Result, resolution: float = RESOLUTION, budget: float =
             "meshes": None if judge is None else {
                 "what": "the URDF's collision meshes, coal's distance",
                 "tolerance": judge.tolerance},
+            "self": "the robot's checked capsule pairs, coal's capsule distance",
         },
         "collided": any(o["collision_intervals"] for o in obstacles),
         "collided_meshes": None if judge is None else any(
             o["collision_intervals_meshes"] for o in obstacles),
+        "self_collision": self_entry,
+        "self_collided": bool(self_entry["collision_intervals"]),
         "clearance_resolution": resolution,
         "joint_limits": {
             "max_position_excess": float(excess.max()),

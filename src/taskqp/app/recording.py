@@ -5,12 +5,20 @@ Entities (all under two roots, with a default blueprint stored in the file):
 * ``world/obstacles`` (static ellipsoids), ``world/reference`` (static desired path),
   ``world/arm`` (link capsules), ``world/ee`` and ``world/ee_desired`` (points),
   ``world/ee_path`` (the actual path so far), ``world/repulsion`` (the repulsive adjustment as
-  an arrow at the end effector);
+  an arrow at the end effector), ``world/ee_frame`` (the end-effector frame's axes, x y z in
+  red, green, blue), ``world/self_pairs`` (a segment between the closest points of every
+  checked capsule pair of the robot within the stack's ``SelfCollision`` activation: orange,
+  red where the pair is within its margin);
 * ``plots/tracking_error`` (|e|, e_x, e_y, e_z [m]), ``plots/pseudo_distance`` (minimum S per
   obstacle and the threshold), ``plots/joints`` (q [rad]), ``plots/repulsion`` ([m/s]),
   ``plots/cycle_time_us`` (whole cycle and the solve alone), ``plots/infeasible`` (1 on
   cycles where the solver failed), ``plots/guard`` (the output guard's correction [rad/s] on
-  the cycles where it changed the command; 1000 where the command was not finite).
+  the cycles where it changed the command; 1000 where the command was not finite),
+  ``plots/self_clearance`` (the least clearance between the robot's own checked capsule
+  pairs [m], and the stack's self-collision margin).
+
+The 3D view opens on the whole scene: the camera looks at the centre of what the run covers
+(the arm over the run, the obstacles, the reference) from a distance that frames it.
 
 Everything is sent with ``send_columns`` in chunks, so logging costs a few microseconds per
 cycle; the live viewer (``live=True``) receives the same chunks while the run goes on.
@@ -24,9 +32,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+import pinocchio as pin
 import rerun as rr
 import rerun.blueprint as rrb
 from numpy.typing import NDArray
+
+from ..geometry.capsule_pairs import evaluate as self_pair_distances
 
 if TYPE_CHECKING:
     from .result import Result
@@ -34,6 +45,8 @@ if TYPE_CHECKING:
 ARM_EVERY = 10  # log the 3D arm every 10 cycles (100 Hz at dt = 1 ms)
 PATH_EVERY = 100  # the end-effector path so far, every 100 cycles (its strip grows each time)
 FORCE_VIS_SCALE = 0.1  # arrow length [m] per [m/s] of Delta x_adj
+EE_AXIS = 0.08  # [m] the end-effector frame's axes
+AXIS_COLORS = np.array([[230, 40, 40], [40, 200, 40], [40, 80, 230]], dtype=np.uint8)
 
 
 def _quat_z_to(d: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -47,11 +60,24 @@ def _quat_z_to(d: NDArray[np.float64]) -> NDArray[np.float64]:
     return q / np.linalg.norm(q, axis=1, keepdims=True)
 
 
-def blueprint() -> rrb.Blueprint:
-    """The default layout: the 3D scene beside the time series."""
+def framing(points: NDArray[np.float64]) -> rrb.EyeControls3D:
+    """A camera on the points (N, 3) [m]: looking at the centre of their bounding box, from
+    the front right and above (+x, -y, +z), far enough (1.6 times the box's diagonal, at
+    least 1.2 m) for all of it to be in view."""
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    centre = 0.5 * (lo + hi)
+    reach = max(1.2, 1.6 * float(np.linalg.norm(hi - lo)))
+    direction = np.array([1.0, -0.8, 0.6])
+    position = centre + reach * direction / np.linalg.norm(direction)
+    return rrb.EyeControls3D(position=position, look_target=centre, eye_up=(0.0, 0.0, 1.0))
+
+
+def blueprint(eye: rrb.EyeControls3D | None = None) -> rrb.Blueprint:
+    """The default layout: the 3D scene (seen from ``eye``, else the viewer's own choice)
+    beside the time series."""
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(origin="/world", name="arm and obstacles"),
+            rrb.Spatial3DView(origin="/world", name="arm and obstacles", eye_controls=eye),
             rrb.Vertical(
                 rrb.TimeSeriesView(origin="/plots/tracking_error", name="tracking error [m]"),
                 rrb.TimeSeriesView(origin="/plots/pseudo_distance", name="min pseudo-distance S"),
@@ -61,6 +87,8 @@ def blueprint() -> rrb.Blueprint:
                     rrb.TimeSeriesView(origin="/plots/cycle_time_us", name="cycle time [us]"),
                     rrb.TimeSeriesView(origin="/plots/infeasible", name="infeasible cycles"),
                     rrb.TimeSeriesView(origin="/plots/guard", name="guard corrections [rad/s]"),
+                    rrb.TimeSeriesView(origin="/plots/self_clearance",
+                                       name="self-collision clearance [m]"),
                 ),
             ),
             column_shares=[3, 2],
@@ -86,11 +114,13 @@ class Recorder:
         self._streams: list[rr.RecordingStream] = []
         self._live_stream: rr.RecordingStream | None = None
         self._started = False
+        self._self: tuple[float, float] | None = None  # the stack's SelfCollision zone, margin
 
-    def _start(self, res: Result) -> None:
+    def _start(self, res: Result, stop: int) -> None:
         sc = res.scenario
         names = [o.name for o in sc.obstacles]
-        bp = blueprint()
+        self._self = _self_collision(res)
+        bp = blueprint(framing(_scene_points(res, stop)))
         if self.path is not None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             rec = rr.RecordingStream("taskqp")
@@ -136,6 +166,7 @@ class Recorder:
             ("plots/cycle_time_us", rr.SeriesLines(names=["cycle (frame + solve)", "solve"])),
             ("plots/infeasible", rr.SeriesPoints(names=["infeasible"])),
             ("plots/guard", rr.SeriesPoints(names=["guard correction"])),
+            ("plots/self_clearance", rr.SeriesLines(names=["least clearance", "margin"])),
         ]
         for rec in self._streams:
             for entity, archetype in items:
@@ -155,7 +186,7 @@ class Recorder:
     def chunk(self, res: Result, start: int, stop: int) -> None:
         """Send cycles [start, stop) of ``res``."""
         if not self._started:
-            self._start(res)
+            self._start(res, stop)
         sc = res.scenario
         k = np.arange(start, stop)
         t = res.t[k]
@@ -204,6 +235,8 @@ class Recorder:
                  columns=rr.Capsules3D.columns(lengths=ln, radii=radii,
                                                translations=a.reshape(-1, 3),
                                                quaternions=quat).partition([L] * len(ka)))
+            self._send_frames_and_pairs(res, ka, a, b, [
+                rr.TimeColumn("step", sequence=ka), rr.TimeColumn("sim_time", duration=res.t[ka])])
             if sc.motions:  # moving obstacles: their poses at the same instants
                 n_obs = len(sc.obstacles)
                 cen = res.obstacle_center[ka].reshape(-1, 3)
@@ -220,6 +253,47 @@ class Recorder:
                                            rr.TimeColumn("sim_time", duration=res.t[kp])],
                  columns=rr.LineStrips3D.columns(strips=strips))
 
+    def _send_frames_and_pairs(self, res: Result, ka: NDArray[np.int64],
+                               a: NDArray[np.float64], b: NDArray[np.float64],
+                               idx: list) -> None:
+        """The end-effector frame's axes and the close self-collision pairs at the samples
+        ka, whose capsule endpoints are a, b (K, L, 3)."""
+        robot = res.scenario.robot
+        model, data = robot.model, robot.data
+        fid = robot.frame_id(robot.ee_frame)
+        origins, vectors = [], []
+        for q in res.q[ka]:
+            pin.framesForwardKinematics(model, data, q)
+            M = data.oMf[fid]
+            origins.append(np.repeat(M.translation[None], 3, axis=0))
+            vectors.append(EE_AXIS * np.asarray(M.rotation).T)  # rows: the x, y, z axes
+        self._send("world/ee_frame", indexes=idx, columns=rr.Arrows3D.columns(
+            origins=np.concatenate(origins), vectors=np.concatenate(vectors),
+            colors=np.tile(AXIS_COLORS, (len(ka), 1))).partition([3] * len(ka)))
+        pairs = robot.self_pairs
+        if self._self is None or not len(pairs):
+            return
+        activation, margin = self._self
+        least = np.empty(len(ka))
+        strips, colors, counts = [], [], []
+        for n in range(len(ka)):
+            st = self_pair_distances(a[n], b[n], pairs.first, pairs.second, robot.radii)
+            least[n] = st.clearance.min()
+            near = np.flatnonzero(st.clearance < activation)
+            counts.append(len(near))
+            for p in near:
+                strips.append(np.array([st.p[p], st.q[p]]))
+                colors.append((220, 30, 30) if st.clearance[p] <= margin + 1e-3
+                              else (240, 150, 30))
+        self._send("plots/self_clearance", indexes=idx, columns=rr.Scalars.columns(
+            scalars=np.column_stack([least, np.full(len(ka), margin)])))
+        if strips:
+            self._send("world/self_pairs", indexes=idx, columns=rr.LineStrips3D.columns(
+                strips=strips, colors=colors, radii=[0.003] * len(strips)).partition(counts))
+        else:
+            self._send("world/self_pairs", indexes=idx, columns=rr.LineStrips3D.columns(
+                strips=[]).partition([0] * len(ka)))
+
     def close(self) -> None:
         """Flush and write the file's footer (a live viewer that stopped answering is dropped)."""
         for rec in self._streams:
@@ -233,6 +307,29 @@ class Recorder:
         self._streams = []
 
 
+def _self_collision(res: Result) -> tuple[float, float] | None:
+    """(activation, margin) [m] of the stack's SelfCollision constraint, or None."""
+    from ..constraints import SelfCollision
+
+    cons = [c for c in res.stack.constraints if isinstance(c, SelfCollision)]
+    if not cons:
+        return None
+    return max(float(c.activation) for c in cons), max(float(c.margin) for c in cons)
+
+
+def _scene_points(res: Result, stop: int) -> NDArray[np.float64]:
+    """Points the 3D view should show: the capsule ends at the start and over the samples
+    recorded so far (every 50th, up to ``stop``), the obstacles' boxes, the whole reference
+    and the robot's base."""
+    sc = res.scenario
+    a, b, _ = sc.robot.segments_batch(np.vstack([sc.q0[None], res.q[:stop:50]]))
+    pts = [a.reshape(-1, 3), b.reshape(-1, 3), np.zeros((1, 3)),
+           sc.reference.sample(np.linspace(0.0, sc.duration, 50))]
+    for o in sc.obstacles:
+        pts.append(o.center + np.array([[-1.0], [1.0]]) * o.semi_axes)
+    return np.concatenate(pts)
+
+
 def _viewer_path() -> str | None:
     """The ``rerun`` viewer next to this interpreter (a venv's bin/), else the one on PATH."""
     here = Path(sys.executable).with_name("rerun")
@@ -243,8 +340,6 @@ def _viewer_path() -> str | None:
 
 def _quat_from_matrix(R: NDArray[np.float64]) -> NDArray[np.float64]:
     """Quaternion (xyzw) of a rotation matrix (3, 3)."""
-    import pinocchio as pin
-
     q = pin.Quaternion(np.asarray(R, dtype=float))
     return np.array([q.x, q.y, q.z, q.w])
 

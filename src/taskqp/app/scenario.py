@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 from ..checks import numbers
 from ..errors import ConfigError
 from ..geometry import Hyperquadric, clearance
+from ..geometry.capsule_pairs import evaluate as self_pair_distances
 from ..motion import Motion
 from ..reference import Reference
 from ..robot import RobotModel
@@ -86,6 +87,7 @@ class Scenario:
         self._check_size()
         self._check_limits()
         self._check_start_clear()
+        self._check_self_clear()
         self._check_reachable()
 
     def _check_size(self) -> None:
@@ -121,6 +123,23 @@ class Scenario:
             raise ConfigError(f"obstacle {o.name!r}", tuple(float(v) for v in o.center),
                               f"clear of the arm at q0 (it overlaps "
                               f"{self.robot.capsules[li].name} by {-1e3 * c[li, oi]:.1f} mm)")
+
+    def _check_self_clear(self) -> None:
+        """Refuse a q0 at which two of the robot's checked capsules (robot.self_pairs)
+        overlap: the arm would start in self-collision."""
+        pairs = self.robot.self_pairs
+        if not len(pairs):
+            return
+        a, b = self.robot.segments(self.q0)
+        c = self_pair_distances(a, b, pairs.first, pairs.second, self.robot.radii).clearance
+        p = int(np.argmin(c))
+        if c[p] < 0:
+            caps = self.robot.capsules
+            raise ConfigError("q0", [round(float(v), 4) for v in self.q0],
+                              f"a configuration clear of self-collision (capsules "
+                              f"{caps[int(pairs.first[p])].name} and "
+                              f"{caps[int(pairs.second[p])].name} overlap by "
+                              f"{-1e3 * c[p]:.1f} mm there)")
 
     def _check_reachable(self) -> None:
         self.robot.ee_position(self.q0)  # places the joints at q0

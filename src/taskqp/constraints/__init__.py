@@ -5,6 +5,7 @@ from .joint_acceleration_limit import JointAccelerationLimits
 from .joint_position_limit import JointPositionLimits
 from .joint_velocity_limit import JointVelocityLimits
 from .pseudo_distance import PseudoDistance
+from .self_collision import SelfCollision
 
 __all__ = ["Barrier", "Constraint", "JointAccelerationLimits", "JointPositionLimits",
-           "JointVelocityLimits", "PseudoDistance"]
+           "JointVelocityLimits", "PseudoDistance", "SelfCollision"]

@@ -389,6 +389,13 @@ def _rows(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound, S_last, d
     """G = -dh/dq (k, nv), u = rate h + dh/dt (k,) of :func:`_barriers`."""
     h, J, h_t = _barriers(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound, S_last,
                           dq, elapsed, lb, ub, prev, share, rate, dt)
+    return as_rows(h, J, h_t, rate)
+
+
+@kernel
+def as_rows(h, J, h_t, rate):
+    """(G, u) = (-J, rate h + h_t) of barriers h (k,), dh/dq J (k, nv), dh/dt h_t (k,), in
+    place: the rows -dh/dq q_dot <= rate h + dh/dt of constraints.base.Barrier."""
     for m in range(h.shape[0]):
         h[m] = rate * h[m] + h_t[m]
         for n in range(J.shape[1]):
