@@ -141,6 +141,14 @@ def summary(m: dict[str, Any]) -> str:
                      f"{_mm(min(o['min_clearance_meshes'] for o in m['obstacles'])):>15}   "
                      + ("COLLIDED" if m["collided_meshes"] else "none")
                      + f"   (the URDF's collision meshes, within {1e3 * mj['tolerance']:.3f} mm)")
+    sc = m.get("self_collision")
+    if sc is not None and sc["pairs"]:
+        iv = sc["collision_intervals"]
+        lines.append(
+            f"  {'self':<16} {'':>8} {_mm(sc['min_clearance']):>15}   "
+            + (", ".join(f"{a:.3f}-{b:.3f} s" for a, b in iv) if iv else "none")
+            + f"   ({sc['pairs']} capsule pairs, closest {' / '.join(sc['closest_pair'])}"
+            + ("" if sc["margin"] is None else f", margin {1e3 * sc['margin']:g} mm") + ")")
     lines += [
         f"  links            {m.get('link_geometry', '?')}",
         f"  joint limits     position excess {jl['max_position_excess']:.4f} rad   "
@@ -159,7 +167,8 @@ def summary(m: dict[str, Any]) -> str:
         f"  collided         {'YES' if m['collided'] else 'no'}"
         + ("" if mj is None else " (judged on the capsules and on the meshes)"
            if m["collided"] == m["collided_meshes"] else
-           f" by the capsules, {'YES' if m['collided_meshes'] else 'no'} by the meshes"),
+           f" by the capsules, {'YES' if m['collided_meshes'] else 'no'} by the meshes")
+        + ("" if not m.get("self_collided") else "; SELF-COLLIDED"),
     ]
     return "\n".join(lines)
 
