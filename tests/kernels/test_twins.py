@@ -147,13 +147,18 @@ def test_field_and_adjustment(seed, n_obs, smooth, beta):
     x, v = rng.normal(size=3), rng.normal(size=3) * (rng.random() > 0.1)
     S, grad, centers = rng.uniform(-0.2, 5.0, n_obs), rng.normal(size=(n_obs, 3)), \
         rng.normal(size=(n_obs, 3))
-    got = repulsion._field(x, v, S, grad, centers, beta, 3.0, 0.05, smooth)
-    want = twins.field(x, v, S, grad, centers, beta, 3.0, 0.05, smooth)
+    linear, angular = rng.normal(size=(n_obs, 3)), rng.normal(size=(n_obs, 3))
+    if n_obs and rng.random() < 0.3:  # an obstacle moving with the end effector: no field
+        linear[0] = v - np.cross(angular[0], x - centers[0])
+    got = repulsion._field(x, v, S, grad, centers, linear, angular, beta, 3.0, 0.05, smooth)
+    want = twins.field(x, v, S, grad, centers, linear, angular, beta, 3.0, 0.05, smooth)
     close(got[0], want[0])
     close(got[1], want[1])
     for cap in (10.0, 0.01):
-        close(repulsion._adjustment(x, v, S, grad, centers, beta, 3.0, 0.05, smooth, 0.05, cap),
-              twins.adjustment(x, v, S, grad, centers, beta, 3.0, 0.05, smooth, 0.05, cap))
+        for moving in (True, False):
+            args = (x, v, S, grad, centers, linear, angular, moving, beta, 3.0, 0.05, smooth,
+                    0.05, cap)
+            close(repulsion._adjustment(*args), twins.adjustment(*args))
 
 
 # -- constraints ------------------------------------------------------------------------------

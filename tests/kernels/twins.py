@@ -110,29 +110,32 @@ def feedback(e, k0, k, cap):
     return fb * (cap / n) if n > cap else fb
 
 
-def field(x, v, S, grad_S, centers, beta, threshold, min_S, smooth):
-    n_obs = len(S)
-    U, F = np.zeros(n_obs), np.zeros((n_obs, 3))
-    speed = np.linalg.norm(v)
-    if speed == 0:
-        return U, F
+def field(x, v, S, grad_S, centers, linear, angular, beta, threshold, min_S, smooth):
+    """U, F of eqs. 17-19 with each obstacle's relative velocity u_o = v - (v_o + w_o x r)."""
     r = x[None] - centers
+    u = v[None] - (linear + np.cross(angular, r))
+    speed = np.linalg.norm(u, axis=1)
     dist = np.linalg.norm(r, axis=1)
-    cos = r @ v / (speed * dist)
-    act = (S < threshold) & (cos < 0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cos = np.sum(r * u, axis=1) / (speed * dist)
+    act = (S < threshold) & (speed > 0) & (cos < 0)
     sc = np.maximum(S, min_S)
     g = 1 / sc - (1 / threshold if smooth else 0.0)
     dg = np.where(S > min_S, -1 / sc**2, 0.0)
     mc = np.where(act, -cos, 0.0)
     U = np.where(act, mc**beta * speed * g, 0.0)
-    grad_cos = v[None] / (speed * dist[:, None]) - cos[:, None] * r / dist[:, None] ** 2
-    F = (beta * mc[:, None] ** (beta - 1) * speed * g[:, None] * grad_cos
-         - (mc**beta * speed * dg)[:, None] * grad_S)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        grad_cos = u / (speed * dist)[:, None] - cos[:, None] * r / dist[:, None] ** 2
+        F = (beta * mc[:, None] ** (beta - 1) * (speed * g)[:, None] * grad_cos
+             - (mc**beta * speed * dg)[:, None] * grad_S)
     return U, np.where(act[:, None], F, 0.0)
 
 
-def adjustment(x, v, S, grad_S, centers, beta, threshold, min_S, smooth, scale, max_speed):
-    _, F = field(x, v, S, grad_S, centers, beta, threshold, min_S, smooth)
+def adjustment(x, v, S, grad_S, centers, linear, angular, moving, beta, threshold, min_S,
+               smooth, scale, max_speed):
+    if not moving:
+        linear = angular = np.zeros((len(S), 3))
+    _, F = field(x, v, S, grad_S, centers, linear, angular, beta, threshold, min_S, smooth)
     dx = scale * F.sum(axis=0)
     n = np.linalg.norm(dx)
     return dx * (max_speed / n) if n > max_speed else dx

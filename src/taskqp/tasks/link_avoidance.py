@@ -31,6 +31,12 @@ class LinkAvoidance(Task):
     "printed"`` evaluates eq. 23 as printed instead: V_max tanh(4 d_pm - 8 S) n for S > d_pm,
     zero otherwise (see docs/paper-notes.md). Beyond the threshold the task has no rows.
 
+    Among moving obstacles the speed is relative to the obstacle (``relative=True``, the
+    default): when the obstacle's surface comes towards the point, v_o . n > 0 with v_o the
+    obstacle's velocity at the closest point p (v_c + w x (p - c)), the point retreats at
+    speed(S) + v_o . n, so that it moves away from the obstacle at speed(S); an obstacle that
+    recedes is not followed (its v_o . n < 0 is not subtracted). False: eq. 23 as printed.
+
     Attributes:
         threshold: S_th, the pseudo-distance below which the task acts.
         v_max: V_max [m/s].
@@ -38,6 +44,7 @@ class LinkAvoidance(Task):
         profile: ``"tanh"`` (coherent) or ``"printed"``.
         repulsion: when set, x_c = x0_dot + Delta x_adj (eq. 20 as printed: the end-effector
             field added to the closest point's velocity).
+        relative: the speed relative to a moving obstacle (above); False: as printed.
         weight: weight inside its priority level.
     """
 
@@ -46,6 +53,7 @@ class LinkAvoidance(Task):
     sharpness: float = 4.0
     profile: Literal["tanh", "printed"] = "tanh"
     repulsion: DynamicRepulsion | None = None
+    relative: bool = True
     weight: float = 1.0
     trusted = True
 
@@ -55,6 +63,8 @@ class LinkAvoidance(Task):
         real("LinkAvoidance.sharpness", self.sharpness, "a finite k > 0", gt=0.0)
         if self.profile not in ("tanh", "printed"):
             raise ConfigError("LinkAvoidance.profile", self.profile, "'tanh' or 'printed'")
+        if not isinstance(self.relative, (bool, np.bool_)):
+            raise ConfigError("LinkAvoidance.relative", self.relative, "True or False")
         self._empty: NDArray[np.float64] | None = None
 
     def speed(self, S: float) -> float:
@@ -102,7 +112,14 @@ class LinkAvoidance(Task):
             return np.zeros(0)
         li, oi, S = pair
         g = state.pairs.grad[li, oi]
-        return g * (self.speed(S) / max(math.sqrt(float(g @ g)), 1e-12))
+        n = g / max(math.sqrt(float(g @ g)), 1e-12)
+        speed = self.speed(S)
+        w = state.world
+        if self.relative and w.moving:  # the obstacle's surface coming at the point
+            r = state.pairs.point[li, oi] - w.center[oi]
+            v_o = w.linear[oi] + np.cross(w.angular[oi], r)
+            speed += max(0.0, float(v_o @ n))
+        return n * speed
 
     def compute_adjustment(self, state: CycleState, nominal: NDArray[np.float64]
                            ) -> NDArray[np.float64] | None:

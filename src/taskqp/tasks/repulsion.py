@@ -9,9 +9,20 @@ pseudo-distance in place of the distance:
 
 with g(S) = 1/S as printed (``cutoff="hard"``: the field jumps to zero at the threshold) or
 g(S) = 1/S - 1/S_th (``cutoff="smooth"``, the default: continuous at the threshold, like the
-classical field of eq. 15). The velocity adjustment is Delta x_adj = scale * F, summed over
-obstacles and capped at ``max_speed``; it is added to the end-effector reference (coherent
-reading) or to the avoidance velocity x0_dot (eq. 20 as printed), by the task that owns it.
+classical field of eq. 15).
+
+Among moving obstacles, v is the end effector's velocity relative to each obstacle o
+(``relative=True``, the default): v_o = v - (v_c + w x (x - c)), the obstacle's own velocity at
+the point x (its centre's v_c and angular w, the world's twist). The paper's v, the absolute
+velocity, calls an end effector at rest "not approaching" while an obstacle runs into it, and
+one that moves along with an obstacle "approaching" it; with the relative velocity, theta
+of eq. 19 is the angle at which the two close in. In a still world the two are the same. In
+eq. 18 the relative velocity is held fixed, as eq. 18 holds v (its dependence on x through
+w x (x - c) is left out). docs/moving-obstacles.md says why.
+
+The velocity adjustment is Delta x_adj = scale * F, summed over obstacles and capped at
+``max_speed``; it is added to the end-effector reference (coherent reading) or to the avoidance
+velocity x0_dot (eq. 20 as printed), by the task that owns it.
 """
 
 from __future__ import annotations
@@ -52,6 +63,8 @@ class DynamicRepulsion:
             Delta x_adj back on itself and chatters).
         max_speed: cap on |Delta x_adj| [m/s].
         min_S: floor on S_p in the field (keeps it finite inside an obstacle).
+        relative: drive the field by the velocity relative to each obstacle (module
+            docstring); False: by the end effector's own velocity, as printed.
         drive: the task whose nominal end-effector velocity is the field's ``"command"``
             velocity (a :class:`~taskqp.tasks.Tracking` sets itself when it owns the field;
             eq. 25 as printed gives its tracking task here). None: the reference velocity.
@@ -64,6 +77,7 @@ class DynamicRepulsion:
     velocity: Literal["command", "measured"] = "command"
     max_speed: float = 0.5
     min_S: float = 0.05
+    relative: bool = True
     drive: Driver | None = dataclass_field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -78,6 +92,8 @@ class DynamicRepulsion:
         if self.velocity not in ("command", "measured"):
             raise ConfigError("DynamicRepulsion.velocity", self.velocity,
                               "'command' or 'measured'")
+        if not isinstance(self.relative, (bool, np.bool_)):
+            raise ConfigError("DynamicRepulsion.relative", self.relative, "True or False")
 
     def field(
         self,
@@ -86,13 +102,19 @@ class DynamicRepulsion:
         S: NDArray[np.float64],
         grad_S: NDArray[np.float64],
         centers: NDArray[np.float64],
+        linear: NDArray[np.float64] | None = None,
+        angular: NDArray[np.float64] | None = None,
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Potential U (O,) and force F (O, 3) [1/s] per obstacle at point x (3,), velocity v."""
+        """Potential U (O,) and force F (O, 3) [1/s] per obstacle at point x (3,), velocity v
+        (3,) [m/s], the obstacles moving at their twists linear, angular (O, 3) (None: still)."""
+        c = np.ascontiguousarray(centers, dtype=np.float64).reshape(-1, 3)
+        still = np.zeros_like(c)
         return _field(np.ascontiguousarray(x, dtype=np.float64),
                       np.ascontiguousarray(v, dtype=np.float64),
                       np.ascontiguousarray(S, dtype=np.float64),
-                      np.ascontiguousarray(grad_S, dtype=np.float64).reshape(-1, 3),
-                      np.ascontiguousarray(centers, dtype=np.float64).reshape(-1, 3),
+                      np.ascontiguousarray(grad_S, dtype=np.float64).reshape(-1, 3), c,
+                      still if linear is None else np.ascontiguousarray(linear, float),
+                      still if angular is None else np.ascontiguousarray(angular, float),
                       float(self.beta), float(self.threshold), float(self.min_S),
                       self.cutoff == "smooth")
 
@@ -118,9 +140,11 @@ class DynamicRepulsion:
             v = self.drive.nominal(state)
         else:
             v = state.xd_dot
-        return _adjustment(state.x_ee, v, S, grad, state.world.center, float(self.beta),
-                           float(self.threshold), float(self.min_S), self.cutoff == "smooth",
-                           float(self.scale), float(self.max_speed))
+        w = state.world
+        moving = self.relative and w.moving
+        return _adjustment(state.x_ee, v, S, grad, w.center, w.linear, w.angular, moving,
+                           float(self.beta), float(self.threshold), float(self.min_S),
+                           self.cutoff == "smooth", float(self.scale), float(self.max_speed))
 
     @property
     def activation_zone(self) -> float:
@@ -129,21 +153,26 @@ class DynamicRepulsion:
 
 
 @kernel
-def _field(x, v, S, grad_S, centers, beta, threshold, min_S, smooth):
-    """U (O,), F (O, 3) of eqs. 17-19, one obstacle at a time (see DynamicRepulsion.field)."""
+def _field(x, v, S, grad_S, centers, linear, angular, beta, threshold, min_S, smooth):
+    """U (O,), F (O, 3) of eqs. 17-19, one obstacle at a time (see DynamicRepulsion.field),
+    with v relative to obstacle o: v - (linear_o + angular_o x (x - c_o))."""
     n_obs = S.shape[0]
     U = np.zeros(n_obs)
     F = np.zeros((n_obs, 3))
-    speed = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-    if speed == 0.0:
-        return U, F
     for o in range(n_obs):
         s = S[o]
         if not s < threshold:
             continue  # outside the zone (or NaN): no field
         r0, r1, r2 = x[0] - centers[o, 0], x[1] - centers[o, 1], x[2] - centers[o, 2]
+        w0, w1, w2 = angular[o, 0], angular[o, 1], angular[o, 2]
+        u0 = v[0] - (linear[o, 0] + w1 * r2 - w2 * r1)  # relative to the obstacle's point
+        u1 = v[1] - (linear[o, 1] + w2 * r0 - w0 * r2)
+        u2 = v[2] - (linear[o, 2] + w0 * r1 - w1 * r0)
+        speed = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+        if speed == 0.0:
+            continue
         dist = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)  # eq. 19: x relative to the obstacle
-        cos = (r0 * v[0] + r1 * v[1] + r2 * v[2]) / (speed * dist)  # eq. 19
+        cos = (r0 * u0 + r1 * u1 + r2 * u2) / (speed * dist)  # eq. 19
         if not cos < 0.0:
             continue  # theta in [0, pi/2]: moving away
         sc = max(s, min_S)
@@ -152,20 +181,27 @@ def _field(x, v, S, grad_S, centers, beta, threshold, min_S, smooth):
         mc = -cos
         mcb = mc**beta
         U[o] = mcb * speed * g  # eq. 17
-        # eq. 18: F = -dU/dx = beta (-c)^(beta-1) |v| g grad(c) - (-c)^beta |v| g'(S) grad(S)
+        # eq. 18: F = -dU/dx = beta (-c)^(beta-1) |v| g grad(c) - (-c)^beta |v| g'(S) grad(S),
+        # the relative velocity held fixed (module docstring)
         a = beta * mc ** (beta - 1.0) * speed * g
         b = mcb * speed * dg
-        for i, ri in enumerate((r0, r1, r2)):
-            grad_cos = v[i] / (speed * dist) - cos * ri / (dist * dist)
+        for i, (ri, ui) in enumerate(((r0, u0), (r1, u1), (r2, u2))):
+            grad_cos = ui / (speed * dist) - cos * ri / (dist * dist)
             F[o, i] = a * grad_cos - b * grad_S[o, i]
     return U, F
 
 
 @kernel
-def _adjustment(x, v, S, grad_S, centers, beta, threshold, min_S, smooth, scale, max_speed
-                ):
-    """Delta x_adj = scale * sum of F over obstacles (3,), capped at max_speed [m/s]."""
-    _, F = _field(x, v, S, grad_S, centers, beta, threshold, min_S, smooth)
+def _adjustment(x, v, S, grad_S, centers, linear, angular, moving, beta, threshold, min_S,
+                smooth, scale, max_speed):
+    """Delta x_adj = scale * sum of F over obstacles (3,), capped at max_speed [m/s]; v
+    relative to each obstacle's twist when ``moving``, else v itself."""
+    if moving:
+        _, F = _field(x, v, S, grad_S, centers, linear, angular, beta, threshold, min_S,
+                      smooth)
+    else:
+        still = np.zeros((S.shape[0], 3))
+        _, F = _field(x, v, S, grad_S, centers, still, still, beta, threshold, min_S, smooth)
     dx = np.zeros(3)
     for o in range(F.shape[0]):
         for i in range(3):
