@@ -60,6 +60,9 @@ class StepResult(NamedTuple):
             constraints, kinematics they asked for, solver, guard) [s].
         late: the solve ran past the stack's ``time_limit`` and sent what it had
             (:class:`taskqp.Stack`); always False without one.
+        unavoidable: level 1 failed because a barrier asked for a retreat no command within
+            the joint limits can give while an obstacle moves (QP mode; docs/
+            moving-obstacles.md); the command is the ladder's best retreat.
     """
 
     qdot: NDArray[np.float64]
@@ -74,6 +77,7 @@ class StepResult(NamedTuple):
     time: float
     solve_time: float
     late: bool = False
+    unavoidable: bool = False
 
     @property
     def ok(self) -> bool:
@@ -208,4 +212,4 @@ class Controller:
         t2 = time.perf_counter()
         return StepResult(out, sol.status, sol.levels, sol.active, S_min, state.x_ee, x_d,
                           self._no_rep if rep is None else rep, corr, t2 - t0, t2 - t1,
-                          sol.late)
+                          sol.late, sol.unavoidable)

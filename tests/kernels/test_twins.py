@@ -275,6 +275,13 @@ def test_normal_equations_finite_rows_inside(seed, k, n, bad):
     h = G @ x + rng.normal(0, 0.1, 3)
     for tol in (0.0, 0.2):
         assert qp._inside(x, G, h, lb, ub, tol) == twins.inside(x, G, h, lb, ub, tol)
+    # a row no command in the box can meet: h below the row's least value over the box
+    h2 = h.copy()
+    h2[rng.integers(3)] = -np.abs(G).sum(axis=1).max() - rng.uniform(0.0, 1.0) * (
+        rng.random() < 0.5)
+    for hh, big in ((h, False), (h2, False), (h2, True)):
+        lo, hi = (np.full(n, -1e20), np.full(n, 1e20)) if big else (lb, ub)
+        assert qp._unreachable(G, hh, lo, hi, 1e-6) == twins.unreachable(G, hh, lo, hi, 1e-6)
 
 
 @EX
@@ -514,6 +521,7 @@ TESTED = {
     "pseudo_distance._rows", "joint_velocity_limit._velocity_box",
     "joint_position_limit._position_box", "joint_acceleration_limit._acceleration_box",
     "qp._combine_boxes", "qp._binding", "qp._normal_equations", "qp._finite_rows", "qp._inside",
+    "qp._unreachable",
     "qp._lower_level", "qp._lower_rows", "projection._project", "guard._bounds", "guard._apply",
     "reference._circle", "state._pair_rates", "convex._coordinate", "convex._surface_scale",
     "convex._project", "convex._level", "convex._segment_distance",

@@ -292,6 +292,12 @@ def inside(x, G, h, lb, ub, tol):
     return bool(np.all(G @ x - h <= tol) and np.all(lb - tol <= x) and np.all(x <= ub + tol))
 
 
+def unreachable(G, h, lb, ub, tol):
+    """Some row's least value over the box lies above its bound."""
+    least = np.minimum(G * lb[None], G * ub[None]).sum(axis=1)
+    return bool(np.any(least > h + tol))
+
+
 def finite_rows(M, v, lb, ub):
     return bool(np.all(np.isfinite(M)) and np.all(np.isfinite(v)) and np.all(np.isfinite(lb))
                 and np.all(np.isfinite(ub)))

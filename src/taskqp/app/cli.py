@@ -155,7 +155,9 @@ def summary(m: dict[str, Any]) -> str:
         f"velocity up to {jl['max_velocity_ratio']:.2f} x limit   "
         f"max accel {m['max_joint_acceleration']:.0f} rad/s^2",
         f"  cycle time       median {ct['median']:.0f} us   p99 {ct['p99']:.0f} us   "
-        f"infeasible cycles {m['infeasible_cycles']} (degraded {m['degraded_cycles']})",
+        f"infeasible cycles {m['infeasible_cycles']} (degraded {m['degraded_cycles']}"
+        + (f", unavoidable {m['unavoidable_cycles']}" if m.get("unavoidable_cycles") else "")
+        + ")",
         f"  deadlines        p99.9 {ct['p99_9']:.0f} us   max {ct['max']:.0f} us   "
         f"{ct['over_budget']} cycles over the {ct['budget']:.0f} us budget, "
         f"{ct['over_period']} over the period"
@@ -168,6 +170,9 @@ def summary(m: dict[str, Any]) -> str:
         + ("" if mj is None else " (judged on the capsules and on the meshes)"
            if m["collided"] == m["collided_meshes"] else
            f" by the capsules, {'YES' if m['collided_meshes'] else 'no'} by the meshes")
+        + ("" if not m["collided"] or m.get("collided_avoidable", True) else
+           ", only after unavoidable cycles (an obstacle faster than the limits let the arm "
+           "retreat)")
         + ("" if not m.get("self_collided") else "; SELF-COLLIDED"),
     ]
     return "\n".join(lines)

@@ -30,6 +30,9 @@ if TYPE_CHECKING:
 RESOLUTION = 1e-4  # [m] largest capsule motion between two evaluated samples of a close cycle
 BUDGET = 1e-3  # [s] the cycle-time budget deadlines are counted against (a 1 kHz loop)
 MAX_SUBSTEPS = 2000
+#: [s] a collision that begins within this time after a cycle judged unavoidable (a barrier no
+#: command within the limits could meet while an obstacle moved) is counted as unavoidable
+UNAVOIDABLE_LEAD = 0.05
 
 FORMAT_VERSION = 1
 
@@ -215,6 +218,21 @@ def self_collision_metrics(robot: RobotModel, t: NDArray[np.float64], qs: NDArra
     return entry
 
 
+def _unavoidable_intervals(res: Result, iv: list[list[float]]) -> list[bool]:
+    """For each collision interval [t0, t1]: whether a cycle within ``UNAVOIDABLE_LEAD``
+    before t0 (or the one containing it) was unavoidable."""
+    unav = res.unavoidable
+    if not unav.size or not unav.any():
+        return [False] * len(iv)
+    lead = max(1, int(round(UNAVOIDABLE_LEAD / res.scenario.dt)))
+    out = []
+    for t0, _ in iv:
+        k0 = int(np.searchsorted(res.t, t0, side="right")) - 1
+        k0 = min(max(k0, 0), len(unav) - 1)
+        out.append(bool(unav[max(0, k0 - lead): k0 + 1].any()))
+    return out
+
+
 def compute_metrics(res: Result, resolution: float = RESOLUTION, budget: float = BUDGET
                     ) -> dict[str, Any]:
     """The metrics.json dictionary; ``resolution`` [m]: see :func:`fine_clearance`; ``budget``
@@ -242,6 +260,8 @@ def compute_metrics(res: Result, resolution: float = RESOLUTION, budget: float =
             "min_clearance": float(c_fine[:, j].min()),
             "collision_intervals": intervals(t_fine, c_fine[:, j] < 0.0),
         }
+        entry["collision_unavoidable"] = _unavoidable_intervals(
+            res, entry["collision_intervals"])
         if margins is not None:
             # what the barrier promises each link, and how it held at the control samples
             entry["margin"] = float(margins[:, j].min())
@@ -305,6 +325,8 @@ def compute_metrics(res: Result, resolution: float = RESOLUTION, budget: float =
             "self": "the robot's checked capsule pairs, coal's capsule distance",
         },
         "collided": any(o["collision_intervals"] for o in obstacles),
+        # a collision in an avoidable cycle: not after an obstacle outran the limits
+        "collided_avoidable": any(not u for o in obstacles for u in o["collision_unavoidable"]),
         "collided_meshes": None if judge is None else any(
             o["collision_intervals_meshes"] for o in obstacles),
         "self_collision": self_entry,
@@ -334,6 +356,8 @@ def compute_metrics(res: Result, resolution: float = RESOLUTION, budget: float =
         },
         "solve_time_us": {"median": float(np.median(st)), "p99": float(np.percentile(st, 99))},
         "infeasible_cycles": int(np.sum(~res.ok)),
+        # of them, those where an obstacle moved faster than the limits let the arm retreat
+        "unavoidable_cycles": int(np.sum(res.unavoidable)) if res.unavoidable.size else 0,
         "active_cycles": {name: int(np.sum(v)) for name, v in res.active.items()},
         "degraded_cycles": int(np.sum(res.degraded)),
         "guard": None if stack.guard is None else {

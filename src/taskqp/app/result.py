@@ -32,6 +32,8 @@ class Result:
             at all; inf: the controller's command was not finite).
         active: {constraint name: (T,) bool}: cycles in which that constraint bound.
         late: (T,) True where the solve ran past the stack's time_limit and sent what it had.
+        unavoidable: (T,) True where level 1 failed because an obstacle moved faster than the
+            limits let the arm retreat (StepResult.unavoidable).
         obstacle_center, obstacle_rotation: (T + 1, O, 3), (T + 1, O, 3, 3): each obstacle's
             pose at each sample (constant for a still obstacle).
         metrics: the metrics.json dictionary.
@@ -56,6 +58,7 @@ class Result:
     guard_correction: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     active: dict[str, NDArray[np.bool_]] = field(default_factory=dict)
     late: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    unavoidable: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=bool))
     obstacle_center: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 0, 3)))
     obstacle_rotation: NDArray[np.float64] = field(
         default_factory=lambda: np.zeros((0, 0, 3, 3)))
@@ -77,5 +80,6 @@ class Result:
             solve_time=self.solve_time[:n], ok=self.ok[:n], degraded=self.degraded[:n],
             guard_correction=self.guard_correction[:n],
             active={k: v[:n] for k, v in self.active.items()}, late=self.late[:n],
+            unavoidable=self.unavoidable[:n],
             obstacle_center=self.obstacle_center[: n + 1],
             obstacle_rotation=self.obstacle_rotation[: n + 1], sent=min(self.sent, n))

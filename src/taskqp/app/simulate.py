@@ -78,6 +78,7 @@ def simulate(
         guard_correction=np.zeros(T),
         active={c: np.zeros(T, dtype=bool) for c in ctrl.constraint_names},
         late=np.zeros(T, dtype=bool),
+        unavoidable=np.zeros(T, dtype=bool),
         obstacle_center=np.repeat(world.center[None], T + 1, axis=0),
         obstacle_rotation=np.repeat(world.rotation[None], T + 1, axis=0),
     )
@@ -165,6 +166,7 @@ def _loop(res: Result, ctrl: Controller, scenario: Scenario,
         res.degraded[k] = step.degraded
         res.guard_correction[k] = step.guard_correction
         res.late[k] = step.late
+        res.unavoidable[k] = step.unavoidable
         for name in step.active:
             active[name][k] = True
         q = pin.integrate(model, q, step.qdot * dt)

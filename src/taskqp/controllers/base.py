@@ -37,12 +37,17 @@ class Solution(NamedTuple):
         active: names of the constraints that bind at the command (empty in projection mode).
         late: the cycle ran past the mode's time limit and sent what it had (the levels
             solved so far, or the brake before level 1).
+        unavoidable: level 1 could not be solved as posed because a constraint row asks for
+            more than any command inside the joint limits' box can give while an obstacle
+            moves: the escape is physically impossible (docs/moving-obstacles.md); the
+            ladder's command is the best the limits allow.
     """
 
     qdot: NDArray[np.float64]
     levels: tuple[LevelStatus, ...]
     active: tuple[str, ...] = ()
     late: bool = False
+    unavoidable: bool = False
 
     @property
     def status(self) -> LevelStatus:

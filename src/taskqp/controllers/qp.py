@@ -207,7 +207,9 @@ class QPController:
         active = _binding(qdot, G, h, self._row_end, self._lbs, self._ubs, lb, ub,
                           self.active_tol)
         names = tuple(self._names[i] for i in np.flatnonzero(active)) if active.any() else ()
-        return Solution(qdot, tuple(status), names, late)
+        unavoidable = (status[0] in ("softened", "braked") and state.world.moving
+                       and G.shape[0] > 0 and bool(_unreachable(G, h, lb, ub, self.active_tol)))
+        return Solution(qdot, tuple(status), names, late, unavoidable)
 
     def _past(self, start: float) -> bool:
         """Whether this cycle's solve, started at ``start`` [s], is past the time limit."""
@@ -234,6 +236,7 @@ class QPController:
                 h2 = np.concatenate([h, [-0.5, -0.5]])
                 self._solve_first(H, g, G2, h2, lb, ub)
                 self._softened(H, g, G2, h2, lb, ub)
+                _unreachable(G2, h2, lb, ub, self.active_tol)  # the unavoidable check
                 qdot = np.zeros(nv)
             else:
                 A_up = upper[0] if len(upper) == 1 else np.vstack(upper)
@@ -454,6 +457,21 @@ def _lower_rows(G, h, Z, qdot, lb, ub, relax):
         u[rows] = ui / norm + relax if norm >= 1.0 else (ui + relax) / norm
         rows += 1
     return C[:rows], u[:rows]
+
+
+@kernel
+def _unreachable(G, h, lb, ub, tol):
+    """Whether some row r of G q_dot <= h (m, nv) cannot be met by any q_dot in the box
+    lb <= q_dot <= ub (nv,): min over the box of G_r q_dot = sum_n min(G_rn lb_n, G_rn ub_n)
+    exceeds h_r by more than tol."""
+    for r in range(G.shape[0]):
+        least = 0.0
+        for n in range(G.shape[1]):
+            g = G[r, n]
+            least += g * lb[n] if g > 0.0 else g * ub[n]
+        if least > h[r] + tol:
+            return True
+    return False
 
 
 @kernel
