@@ -128,6 +128,8 @@ def summary(m: dict[str, Any]) -> str:
         "                   before the first activation"
         + (f" (t = {act:.3f} s)" if act is not None else " (never)")
         + f": max {_mm(te['max_before_activation'])}",
+        f"  tool frame       turned up to {math.degrees(m['ee_orientation_drift']):.2f} deg "
+        "from its start orientation",
         f"  {'obstacle':<16} {'min S':>8} {'min clearance':>15}   collisions",
     ]
     for o in m["obstacles"]:

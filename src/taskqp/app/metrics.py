@@ -218,6 +218,23 @@ def self_collision_metrics(robot: RobotModel, t: NDArray[np.float64], qs: NDArra
     return entry
 
 
+def orientation_drift(res: Result) -> float:
+    """The largest angle [rad] between the end-effector frame's orientation at any sample and
+    at the first (|log3(R_0^T R_k)|)."""
+    robot = res.scenario.robot
+    model, data = robot.model, robot.data
+    fid = robot.frame_id(robot.ee_frame)
+    pin.framesForwardKinematics(model, data, res.q[0])
+    R0 = np.array(data.oMf[fid].rotation)
+    worst = 0.0
+    for q in res.q[1:]:
+        pin.framesForwardKinematics(model, data, q)
+        R = R0.T @ data.oMf[fid].rotation
+        cos = min(1.0, max(-1.0, 0.5 * (float(np.trace(R)) - 1.0)))
+        worst = max(worst, math.acos(cos))
+    return worst
+
+
 def _unavoidable_intervals(res: Result, iv: list[list[float]]) -> list[bool]:
     """For each collision interval [t0, t1]: whether a cycle within ``UNAVOIDABLE_LEAD``
     before t0 (or the one containing it) was unavoidable."""
@@ -310,6 +327,7 @@ def compute_metrics(res: Result, resolution: float = RESOLUTION, budget: float =
             "max_before_activation": float(err[: first if first is not None else len(err)].max()
                                            if first != 0 else 0.0),
         },
+        "ee_orientation_drift": orientation_drift(res),
         "activation": {
             "threshold": zone,
             "first_time": None if first is None else float(res.t[first]),
