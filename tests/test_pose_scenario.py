@@ -52,3 +52,22 @@ def test_the_drift_is_what_forward_kinematics_says(runs):
         pin.framesForwardKinematics(robot.model, data, q)
         angles.append(np.linalg.norm(pin.log3(R0.T @ data.oMf[fid].rotation)))
     assert np.isclose(max(angles), r.metrics["ee_orientation_drift"], atol=1e-9)
+
+
+def test_the_elbow_gives_way_while_the_end_effector_holds_its_pose():
+    """scenarios/approaching_elbow.py with qp_pose: a ball driven at the elbow; the arm swings
+    its elbow away in its one joint of null space, the end effector stays put."""
+    sc = load_scenario("approaching_elbow")
+    res = simulate(sc, load_stack("qp_pose", sc))
+    m = res.metrics
+    elbow0 = sc.robot.segments(res.q[0])[1][1]  # the end of link 3: the elbow
+    elbow1 = sc.robot.segments(res.q[-1])[1][1]
+    print(f"\n| end effector off its pose (max) | tool frame turned | elbow moved | ball "
+          f"clearance |\n|---|---|---|---|\n| {1e3 * m['tracking_error']['max']:.2f} mm | "
+          f"{math.degrees(m['ee_orientation_drift']):.2f} deg | "
+          f"{1e3 * np.linalg.norm(elbow1 - elbow0):.0f} mm | "
+          f"{1e3 * m['obstacles'][0]['min_clearance']:.2f} mm |")
+    assert m["tracking_error"]["max"] < 5e-3 and m["ee_orientation_drift"] < math.radians(0.2)
+    assert np.linalg.norm(elbow1 - elbow0) > 0.05
+    assert not m["collided"] and m["obstacles"][0]["margin_slack"] > -2e-5
+    assert m["infeasible_cycles"] == 0

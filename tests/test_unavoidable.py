@@ -24,7 +24,7 @@ def thrown():
 
 
 def test_the_throw_is_counted_as_unavoidable_and_nothing_breaks(thrown):
-    _, res = thrown
+    sc, res = thrown
     m = res.metrics
     assert m["unavoidable_cycles"] > 10
     assert m["unavoidable_cycles"] == m["infeasible_cycles"]  # every failure was physical
@@ -32,9 +32,11 @@ def test_the_throw_is_counted_as_unavoidable_and_nothing_breaks(thrown):
     assert all(o["collision_unavoidable"] == [True] * len(o["collision_intervals"])
                for o in m["obstacles"])
     jl = m["joint_limits"]
-    # a joint driven at its speed limit towards its position limit cannot always stop within
-    # the acceleration limit (the position barrier has no braking cap): 4.9e-6 rad here
-    assert jl["max_position_excess"] < 1e-5 and jl["max_velocity_ratio"] <= 1.0 + 1e-9
+    # q0 (the paper's) lies 4.9e-6 rad beyond joint 6's limit: no joint goes further
+    r = sc.robot
+    start = float(np.max(np.maximum(np.maximum(sc.q0 - r.q_upper, r.q_lower - sc.q0), 0.0)))
+    assert start > 0 and jl["max_position_excess"] <= start + 1e-12
+    assert jl["max_velocity_ratio"] <= 1.0 + 1e-9
     assert m["max_joint_acceleration"] <= 50.0 + 1e-6
 
 
