@@ -143,6 +143,26 @@ def test_the_moving_sphere_scenario_keeps_its_margin_only_with_the_velocity_term
           f"{out[True][2]:.3f}); without: {1e3 * out[False][1]:.2f} mm (min S {out[False][2]:.3f})")
 
 
+def test_a_rotating_paddle_is_met_with_the_margin_only_with_its_rotation_in_the_barrier():
+    """scenarios/rotating_paddle.py: a box-like hyperquadric turning about its still centre;
+    its surface moves by w x (p - c) alone. The metrics judge it at each instant's rotation
+    with the certified convex distance (geometry/convex.py)."""
+    sc = taskqp.load_scenario("rotating_paddle")
+    out = {}
+    for moving in (True, False):
+        st = taskqp.load_stack("qp", sc)
+        st.configure({"PseudoDistance.moving": moving})
+        m = taskqp.simulate(sc, st).metrics
+        o = m["obstacles"][0]
+        out[moving] = (o["min_clearance"], o["margin_slack"], m["infeasible_cycles"])
+    print(f"\nrotating_paddle: with dS/dt min clearance {1e3 * out[True][0]:.2f} mm (slack "
+          f"{1e3 * out[True][1]:.3f} mm, {out[True][2]} infeasible cycles); without: "
+          f"{1e3 * out[False][0]:.2f} mm (slack {1e3 * out[False][1]:.3f} mm, "
+          f"{out[False][2]} infeasible)")
+    assert out[True][1] > -2e-5 and out[True][2] == 0
+    assert out[False][1] < -1e-3  # the static barrier lets the sweeping tip into the margin
+
+
 def test_a_motion_for_an_unknown_obstacle_is_one_line():
     base = taskqp.load_scenario("moving_sphere")
     with pytest.raises(taskqp.ConfigError, match="motions.*ghost"):
