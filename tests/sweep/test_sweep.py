@@ -32,6 +32,34 @@ def test_a_scene_is_a_pure_function_of_its_spec():
     assert np.linalg.norm(x0 - a.robot.ee_position(a.q0)) < 1e-9
 
 
+def test_moving_obstacles_come_from_their_own_stream():
+    """--moving draws the motions from a second random stream: the scene is otherwise the
+    one a sweep without moving obstacles draws, and every motion is within the drawn ranges."""
+    from taskqp.app.sweep.scenes import MAX_SPEED, MAX_SPIN
+
+    still, _ = make_scene(SceneSpec(3, 5, "iiwa14"))
+    moving, drawn = make_scene(SceneSpec(3, 5, "iiwa14", moving=1.0))
+    np.testing.assert_array_equal(still.q0, moving.q0)
+    assert not still.motions and set(moving.motions) == {o.name for o in moving.obstacles}
+    for a, b in zip(still.obstacles, moving.obstacles, strict=True):
+        np.testing.assert_array_equal(a.center, b.center)
+        p, _, v, w = moving.motions[b.name](0.0)
+        np.testing.assert_array_equal(p, b.center)
+        assert 0.05 <= np.linalg.norm(v) <= MAX_SPEED and np.linalg.norm(w) <= MAX_SPIN
+    assert all("moving" in d for d in drawn["obstacles"])
+
+
+def test_a_moving_scene_reports_its_unavoidable_cycles():
+    row = run_scene(SceneSpec(0, 3, "xarm7", duration=1.5, moving=0.5))
+    assert row["status"] == "ok" and row["moving_obstacles"] >= 1
+    for k in ("unavoidable_cycles", "collided_avoidable", "self_collided"):
+        assert k in row
+    assert row["unavoidable_cycles"] <= row["infeasible_cycles"]
+    s = summarize([row])[0]
+    assert s["scenes_moving"] == 1
+    assert s["collisions_avoidable"] == int(row["collided_avoidable"])
+
+
 def test_an_exception_in_the_loop_is_a_crash_row_not_a_lost_sweep(tmp_path):
     bad = tmp_path / "raises.py"
     bad.write_text(

@@ -44,6 +44,18 @@ def _positive(name: str, unit: str = "seconds"):
     return parse
 
 
+def _share(text: str) -> float:
+    """A share in [0, 1] (``--moving``)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--moving = {text!r}: expected a share from 0 to 1"
+                                         ) from None
+    if not 0.0 <= v <= 1.0:
+        raise argparse.ArgumentTypeError(f"--moving = {text!r}: expected a share from 0 to 1")
+    return v
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="taskqp", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
@@ -88,6 +100,9 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--dt", type=_positive("--dt"), default=0.01, help="control period [s]")
     sw.add_argument("--duration", type=_positive("--duration"),
                     help="run length [s] (default: one turn of each scene's circle)")
+    sw.add_argument("--moving", type=_share, default=0.0,
+                    help="share of obstacles that move, 0 to 1 (default 0): constant "
+                         "velocities up to 0.5 m/s, half aimed at the arm")
     sw.add_argument("--jobs", type=int, help="worker processes (default: one per core)")
     sw.add_argument("--scene", type=int, metavar="INDEX",
                     help="rerun one scene alone and write its recording too")
@@ -317,14 +332,15 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.scene is not None:
         return _one_scene(SceneSpec(args.seed, args.scene, args.robots[args.scene
                                     % len(args.robots)], args.tasks, args.dt, args.duration,
-                                    args.solver), out)
+                                    args.solver, args.moving), out)
     command = " ".join(["taskqp sweep", f"--scenes {args.scenes}", f"--seed {args.seed}",
                         "--robots " + " ".join(args.robots), f"--tasks {args.tasks}",
                         f"--dt {args.dt:g}"] + ([f"--duration {args.duration:g}"]
                                                 if args.duration else [])
-                       + ([f"--solver {args.solver}"] if args.solver else []))
+                       + ([f"--solver {args.solver}"] if args.solver else [])
+                       + ([f"--moving {args.moving:g}"] if args.moving else []))
     sp = specs(args.scenes, args.seed, args.robots, args.tasks, args.dt, args.duration,
-               args.solver)
+               args.solver, args.moving)
     print(f"taskqp: {args.scenes} scenes, {args.tasks} on {', '.join(args.robots)}",
           file=sys.stderr)
     def _term(signum: int, _frame: object) -> None:

@@ -36,9 +36,10 @@ MARGIN_DEFICIT = 1e-5  # [m] what the discrete-time barrier may lose of its marg
 
 
 def specs(n: int, seed: int, robots: Sequence[str], tasks: str = "qp", dt: float = 0.01,
-          duration: float | None = None, solver: str | None = None) -> list[SceneSpec]:
-    """n scenes, the robots taken in turn."""
-    return [SceneSpec(seed, i, robots[i % len(robots)], tasks, dt, duration, solver)
+          duration: float | None = None, solver: str | None = None, moving: float = 0.0
+          ) -> list[SceneSpec]:
+    """n scenes, the robots taken in turn; a share ``moving`` of the obstacles moves."""
+    return [SceneSpec(seed, i, robots[i % len(robots)], tasks, dt, duration, solver, moving)
             for i in range(n)]
 
 
@@ -74,6 +75,12 @@ def run_scene(spec: SceneSpec) -> dict[str, Any]:
     row |= {
         "status": "ok",
         "collided": bool(m["collided"]),
+        # a collision not after unavoidable cycles (an obstacle faster than the arm's limits)
+        "collided_avoidable": bool(m["collided_avoidable"]),
+        "self_collided": bool(m["self_collided"]),
+        "self_min_clearance": m["self_collision"]["min_clearance"],
+        "moving_obstacles": len(sc.motions),
+        "unavoidable_cycles": m["unavoidable_cycles"],
         "collided_meshes": m.get("collided_meshes"),  # None: no collision meshes
         "min_clearance": min((o["min_clearance"] for o in m["obstacles"]), default=math.inf),
         "min_clearance_meshes": min((o["min_clearance_meshes"] for o in m["obstacles"]
@@ -147,8 +154,9 @@ def summarize(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     out = []
     for (robot, tasks), rs in groups.items():
         ok = [r for r in rs if r["status"] == "ok"]
-        good = [r for r in ok if not r["collided"] and not r["limit_excess"]
-                and not r.get("collided_meshes")]
+        good = [r for r in ok if not r.get("collided_avoidable", r["collided"])
+                and not r["limit_excess"] and not r.get("self_collided")
+                and not (r.get("collided_meshes") and r.get("collided_avoidable", True))]
         err = [r["error_max"] for r in ok]
         out.append({
             "robot": robot, "tasks": tasks, "scenes": len(rs),
@@ -156,6 +164,12 @@ def summarize(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
             "run": len(ok),
             "success_rate": len(good) / len(ok) if ok else float("nan"),
             "collisions": sum(r["collided"] for r in ok),
+            "collisions_avoidable": sum(r.get("collided_avoidable", r["collided"]) for r in ok),
+            "self_collisions": sum(bool(r.get("self_collided")) for r in ok),
+            "scenes_moving": sum(r.get("moving_obstacles", 0) > 0 for r in ok),
+            "unavoidable_cycles": sum(r.get("unavoidable_cycles", 0) for r in ok),
+            "scenes_with_unavoidable_cycles": sum(r.get("unavoidable_cycles", 0) > 0
+                                                  for r in ok),
             "judged_on_meshes": sum(r.get("collided_meshes") is not None for r in ok),
             "collisions_meshes": sum(bool(r.get("collided_meshes")) for r in ok),
             "near_misses": sum(r["near_miss"] for r in ok),
@@ -182,11 +196,13 @@ def summarize(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
 def render(summary: Sequence[dict[str, Any]], rows: Sequence[dict[str, Any]],
            command: str) -> str:
     """The sweep's markdown: the summary table, then every scene that was not a success."""
-    head = ["robot", "stack", "scenes", "invalid at start", "run", "success",
+    head = ["robot", "stack", "scenes", "invalid at start", "run", "with moving obstacles",
+            "success",
             "collisions: capsules / meshes (scenes judged on meshes)",
+            "of them in avoidable cycles", "self-collisions",
             f"near misses (< {1e3 * RESOLUTION / 2:g} mm)", "margin missed", "limit excess",
             "crashes",
-            "infeasible cycles (scenes)", "infeasible at start",
+            "infeasible cycles (scenes)", "of them unavoidable (scenes)", "infeasible at start",
             "max error median / p95 / max [mm]", "final error median [mm]",
             "cycle median / worst p99 [us]",
             f"cycles over {1e6 * BUDGET:.0f} us (scenes with p99 over it)"]
@@ -195,12 +211,15 @@ def render(summary: Sequence[dict[str, Any]], rows: Sequence[dict[str, Any]],
     for s in summary:
         lines.append("| " + " | ".join([
             s["robot"], s["tasks"], str(s["scenes"]), str(s["invalid_at_start"]), str(s["run"]),
+            str(s["scenes_moving"]),
             f"{100 * s['success_rate']:.1f} %",
             f"{s['collisions']} / {s['collisions_meshes']} ({s['judged_on_meshes']})",
+            str(s["collisions_avoidable"]), str(s["self_collisions"]),
             str(s["near_misses"]), str(s["margins_missed"]),
             str(s["limit_excess"]),
             str(s["crashes"]),
             f"{s['infeasible_cycles']} ({s['scenes_with_infeasible_cycles']})",
+            f"{s['unavoidable_cycles']} ({s['scenes_with_unavoidable_cycles']})",
             str(s["infeasible_at_start"]),
             f"{1e3 * s['error_max_median']:.1f} / {1e3 * s['error_max_p95']:.1f} / "
             f"{1e3 * s['error_max_max']:.1f}",
@@ -211,12 +230,15 @@ def render(summary: Sequence[dict[str, Any]], rows: Sequence[dict[str, Any]],
             f"{s['scenes_p99_over_budget']})",
         ]) + " |")
     bad = [r for r in rows if r["status"] != "ok" or r["collided"] or r["limit_excess"]
-           or r.get("collided_meshes")]
+           or r.get("collided_meshes") or r.get("self_collided")]
     if bad:
         lines += ["", "Scenes that were not a success (rerun one with `--scene INDEX`):", ""]
         for r in bad:
             what = r.get("reason") if r["status"] != "ok" else ", ".join(
-                w for w, on in (("collides", r["collided"]),
+                w for w, on in (("collides" + ("" if r.get("collided_avoidable", True) else
+                                               " only after unavoidable cycles"),
+                                 r["collided"]),
+                                ("collides with itself", bool(r.get("self_collided"))),
                                 ("its meshes collide", bool(r.get("collided_meshes"))),
                                 ("exceeds a limit", r["limit_excess"])) if on)
             lines.append(f"- scene {r['index']} ({r['robot']}, {r['status']}): {what}")

@@ -17,6 +17,7 @@ import numpy as np
 from ...geometry import Hyperquadric, clearance
 from ...geometry.hyperquadric import MAX_EXPONENT
 from ...geometry.segment import PairField
+from ...motion import ConstantVelocity
 from ...reference import Circle, Timing
 from ...robot import RobotModel, load_robot
 from ...world import World
@@ -38,6 +39,10 @@ class SceneSpec:
         tasks: stack name or file.
         dt, duration: control period and run length [s] (duration None: one turn).
         solver: QP solver override (None: the stack's).
+        moving: the share of obstacles that move (each drawn at a constant velocity of
+            0.05 to 0.5 m/s, half of them aimed at a point of the arm, and turning at up to
+            1 rad/s), from a random stream of its own: the scenes of a sweep without moving
+            obstacles are the same as before.
     """
 
     seed: int
@@ -47,6 +52,7 @@ class SceneSpec:
     dt: float = 0.01
     duration: float | None = None
     solver: str | None = None
+    moving: float = 0.0
 
 
 class InvalidScene(Exception):
@@ -79,6 +85,38 @@ def _obstacle(rng: np.random.Generator, name: str, kind: str, center: np.ndarray
         if rng.random() < 0.5:
             exps[:] = exps[0]
     return Hyperquadric(name, center, axes, exponents=exps, rotation=_rotation(rng))
+
+
+MAX_SPEED = 0.5  # [m/s] the fastest obstacle a sweep draws
+MAX_SPIN = 1.0  # [rad/s]
+
+
+def _motions(spec: SceneSpec, obstacles: list[Hyperquadric], a: np.ndarray, b: np.ndarray,
+             placed: list[str]) -> dict[str, Any]:
+    """Constant-velocity motions for a share ``spec.moving`` of the obstacles, drawn from the
+    scene's own second random stream (the first one, which drew everything else, is left as it
+    was); ``placed`` (the scene's description) gets each motion's speed."""
+    if spec.moving <= 0.0:
+        return {}
+    rng = np.random.default_rng([spec.seed, spec.index, 1])
+    out: dict[str, Any] = {}
+    for j, o in enumerate(obstacles):
+        if rng.random() >= spec.moving:
+            continue
+        speed = float(rng.uniform(0.05, MAX_SPEED))
+        if rng.random() < 0.5:  # aimed at a point of the arm
+            i = int(rng.integers(len(a)))
+            d = a[i] + rng.random() * (b[i] - a[i]) - o.center
+        else:
+            d = rng.normal(size=3)
+        d = d / max(float(np.linalg.norm(d)), 1e-12)
+        spin = rng.normal(size=3)
+        spin *= float(rng.uniform(0.0, MAX_SPIN)) / max(float(np.linalg.norm(spin)), 1e-12)
+        if o.is_sphere:
+            spin[:] = 0.0  # a sphere's turning moves no surface point
+        out[o.name] = ConstantVelocity(o.center.copy(), speed * d, o.rotation.copy(), spin)
+        placed[j] += f" moving {speed:.2f} m/s"
+    return out
 
 
 def make_scene(spec: SceneSpec) -> tuple[Scenario, dict[str, Any]]:
@@ -135,12 +173,14 @@ def make_scene(spec: SceneSpec) -> tuple[Scenario, dict[str, Any]]:
         else:
             raise InvalidScene(f"no place for obstacle {j} ({kind} near the {where}) clear of "
                                "the arm at q0")
+    motions = _motions(spec, obstacles, a, b, placed)
     duration = spec.duration if spec.duration is not None else period
     from ...errors import TaskqpError
 
     try:
         sc = Scenario(name=f"sweep_{spec.seed}_{spec.index}", robot=robot, q0=q0,
-                      obstacles=obstacles, reference=ref, dt=spec.dt, duration=duration)
+                      obstacles=obstacles, reference=ref, dt=spec.dt, duration=duration,
+                      motions=motions)
     except TaskqpError as exc:
         raise InvalidScene(str(exc)) from None
     return sc, {"obstacles": placed, "circle_radius": radius, "period": period,
