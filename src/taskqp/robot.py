@@ -271,16 +271,23 @@ class RobotModel:
         self, qs: NDArray[np.float64]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """Capsule endpoints a, b (T, L, 3) and end-effector positions (T, 3) for qs (T, nq)."""
-        T, L = len(qs), len(self.capsules)
-        a, b, ee = np.empty((T, L, 3)), np.empty((T, L, 3)), np.empty((T, 3))
-        for t, q in enumerate(qs):
+        T = len(qs)
+        joints = [c.joint for c in self.capsules] + [self.ee_joint]
+        used = sorted(set(joints))
+        which = np.array([used.index(j) for j in joints])
+        local = np.array([c.a for c in self.capsules] + [c.b for c in self.capsules]
+                         + [self.ee_local], dtype=float)  # (2L + 1, 3)
+        of = np.concatenate([which[:-1], which[:-1], which[-1:]])
+        R, p = np.empty((T, len(used), 3, 3)), np.empty((T, len(used), 3))
+        oMi = self.data.oMi
+        for t, q in enumerate(qs):  # one placement per joint, not per point
             pin.forwardKinematics(self.model, self.data, q)
-            oMi = self.data.oMi
-            for i, c in enumerate(self.capsules):
-                a[t, i] = oMi[c.joint].act(c.a)
-                b[t, i] = oMi[c.joint].act(c.b)
-            ee[t] = oMi[self.ee_joint].act(self.ee_local)
-        return a, b, ee
+            for k, j in enumerate(used):
+                R[t, k] = oMi[j].rotation
+                p[t, k] = oMi[j].translation
+        pts = np.einsum("tpij,pj->tpi", R[:, of], local) + p[:, of]  # (T, 2L + 1, 3)
+        L = len(self.capsules)
+        return pts[:, :L], pts[:, L:2 * L], pts[:, 2 * L]
 
 
 # -- loading -----------------------------------------------------------------------------------

@@ -96,9 +96,7 @@ def fine_grid(res: Result, resolution: float = RESOLUTION) -> Grid:
         aa, bb, _ = robot.segments_batch(qk)
         tk = res.t[k] + s * (res.t[k + 1] - res.t[k])
         if moving:  # the obstacles where their motions put them at those instants
-            poses = [sc.obstacles_at(float(t)) for t in tk]
-            cen = np.array([[o.center for o in p] for p in poses])
-            rot = np.array([[o.rotation for o in p] for p in poses])
+            cen, rot = sc.poses_at(tk)
             cs.append(_moving_clearance(aa, bb, radii, obstacles, cen, rot).min(axis=1))
         else:
             cen = np.broadcast_to(cen0[:1], (len(tk), n_obs, 3))

@@ -167,6 +167,23 @@ class Scenario:
                                                rotation=np.asarray(R, float)))
         return out
 
+    def poses_at(self, ts: NDArray[np.float64]
+                 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Every obstacle's centre (K, O, 3) [m] and rotation (K, O, 3, 3) at the times ts
+        (K,) [s], their motions applied (no obstacle objects built: the metrics ask for
+        thousands of instants)."""
+        K, n_obs = len(ts), len(self.obstacles)
+        centers, rotations = np.empty((K, n_obs, 3)), np.empty((K, n_obs, 3, 3))
+        for j, o in enumerate(self.obstacles):
+            m = self.motions.get(o.name)
+            if m is None:
+                centers[:, j], rotations[:, j] = o.center, o.rotation
+                continue
+            for k, t in enumerate(ts):
+                p, R, _, _ = m(float(t))
+                centers[k, j], rotations[k, j] = p, R
+        return centers, rotations
+
     @property
     def steps(self) -> int:
         return int(round(self.duration / self.dt))
