@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -124,6 +125,29 @@ def test_bad_sweep_input_is_one_line(tmp_path):
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "nope" in r.stderr
 
 
+def _children(pid):
+    """Pids of the pool workers whose parent is pid (from /proc)."""
+    out = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                stat = (d / "stat").read_text()
+                cmd = (d / "cmdline").read_bytes()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid and b"spawn_main" in cmd:
+                out.append(int(d.name))
+    return out
+
+
+def _alive(pid):
+    try:
+        stat = (Path("/proc") / str(pid) / "stat").read_text()
+    except OSError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] != "Z"  # a zombie has exited
+
+
 def test_sigterm_keeps_the_scenes_already_run(tmp_path):
     import signal
 
@@ -133,9 +157,16 @@ def test_sigterm_keeps_the_scenes_already_run(tmp_path):
     for line in p.stderr:  # the first progress line: some scenes are done
         if "scenes" in line and "/40" in line:
             break
+    workers = _children(p.pid)
+    assert workers  # the pool's worker processes
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=300)
     assert p.returncode == 130, err
+    for _ in range(50):  # no worker left running (allowing them a moment to exit)
+        if not [w for w in workers if _alive(w)]:
+            break
+        time.sleep(0.1)
+    assert not [w for w in workers if _alive(w)]
     data = json.loads((tmp_path / "sweep.json").read_text())
     assert data["interrupted"] is True and 0 < len(data["rows"]) < 40
     assert "Interrupted after" in (tmp_path / "sweep.md").read_text()

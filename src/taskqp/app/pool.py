@@ -42,8 +42,9 @@ def run_all(
     """``[fn(item) for item in items]`` on ``jobs`` worker processes (default: one per core).
 
     ``fn`` must be a module-level function; workers are started with ``spawn`` (no state is
-    inherited, the same as on a remote engine). ``jobs=1`` runs in this process. Ctrl-C (or
-    SIGTERM turned into KeyboardInterrupt by the caller) cancels the jobs not yet started and
+    inherited, the same as on a remote engine). ``jobs=1`` runs in this process. Ctrl-C
+    (or SIGTERM turned into KeyboardInterrupt by the caller) cancels the jobs not yet
+    started, stops the workers of those still running (their results are lost) and
     re-raises; ``done`` (item index -> result), when given, holds every result finished by
     then, so that the caller can keep them. Workers ignore SIGINT: only this process decides.
     """
@@ -79,7 +80,15 @@ def _run(fn: Callable[[T], R], items: Sequence[T], jobs: int, label: Callable[[T
         except BaseException:
             for f in pending:
                 f.cancel()
+            # the scenes still running are given up: stop their workers now (leaving the
+            # with-block would otherwise wait for each to finish, minutes for a slow scene)
+            procs = list(getattr(ex, "_processes", {}).values())
             ex.shutdown(wait=False, cancel_futures=True)
+            for proc in procs:
+                if proc.is_alive():
+                    proc.terminate()
+            for proc in procs:
+                proc.join(timeout=5)
             raise
     return [done[i] for i in range(len(items))]
 
