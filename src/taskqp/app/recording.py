@@ -8,7 +8,7 @@ Entities (all under two roots, with a default blueprint stored in the file):
   an arrow at the end effector), ``world/ee_frame`` (the end-effector frame's axes, x y z in
   red, green, blue), ``world/self_pairs`` (a segment between the closest points of every
   checked capsule pair of the robot within the stack's ``SelfCollision`` activation: orange,
-  red where the pair is within its margin);
+  red where the pair is within 1 mm of its margin or closer);
 * ``plots/tracking_error`` (|e|, e_x, e_y, e_z [m]), ``plots/pseudo_distance`` (minimum S per
   obstacle and the threshold), ``plots/joints`` (q [rad]), ``plots/repulsion`` ([m/s]),
   ``plots/cycle_time_us`` (whole cycle and the solve alone), ``plots/infeasible`` (1 on
