@@ -49,6 +49,7 @@ def test_no_cycle_compiles_or_loads_a_kernel_after_the_warm_up():
     the paper run loaded three in its loop at 1.3 s, 32 ms in one cycle)."""
     runs = [["paper_iiwa14", "qp"], ["panda_shelf", "qp"], ["moving_sphere", "qp"],
             ["panda_self_collision", "qp"], ["thrown_ball", "qp"], ["panda_upright", "qp_pose"],
+            ["moving_sphere", "qp_smooth"],
             ["paper_iiwa14", "paper_eq25"]]
     out = subprocess.run([sys.executable, "-c", PROGRAM, json.dumps(runs)], check=True,
                          capture_output=True, text=True, timeout=900)

@@ -9,9 +9,10 @@
 :meth:`Controller.step` starts the cycle's :class:`~taskqp.state.CycleState`, lets the stack's
 mode (projection or QP) solve it, passes the command through the output guard and returns
 everything the cycle produced as a :class:`StepResult`: nothing is left to read afterwards.
-The controller keeps only what a controller must remember: its previous command (for the
-acceleration limits and the guard), the configuration it started from, and the previous cycle's
-configuration and pair pseudo-distances (what the barrier's linear prediction missed).
+The controller keeps only what a controller must remember: its previous command and that
+command's acceleration (for the acceleration and jerk limits and the guard), the configuration
+it started from, and the previous cycle's configuration and pair pseudo-distances (what the
+barrier's linear prediction missed).
 """
 
 from __future__ import annotations
@@ -63,6 +64,9 @@ class StepResult(NamedTuple):
         unavoidable: level 1 failed because a barrier asked for a retreat no command within
             the joint limits can give while an obstacle moves (QP mode; docs/
             moving-obstacles.md); the command is the ladder's best retreat.
+        jerk_relaxed: the command leaves the jerk limit's box: a barrier or a hard limit
+            needed more (QP mode with :class:`taskqp.constraints.JointJerkLimits`;
+            docs/smooth-commands.md).
     """
 
     qdot: NDArray[np.float64]
@@ -78,6 +82,7 @@ class StepResult(NamedTuple):
     solve_time: float
     late: bool = False
     unavoidable: bool = False
+    jerk_relaxed: bool = False
 
     @property
     def ok(self) -> bool:
@@ -129,6 +134,7 @@ class Controller:
     def reset(self) -> None:
         """Forget the previous command and the start configuration (a new run)."""
         self._prev = np.zeros(self.robot.nv)
+        self._acc = np.zeros(self.robot.nv)  # (previous command - the one before) / dt
         self._q_start: NDArray[np.float64] | None = None
         self.state.forget()
 
@@ -193,7 +199,7 @@ class Controller:
         if self._q_start is None:
             self._q_start = self._q.copy()
         state = self.state
-        state.begin(self._q, t, self._prev, self._q_start, qd)
+        state.begin(self._q, t, self._prev, self._q_start, qd, self._acc)
         x_d, xd_dot = self._target(target, t)
         state.set_target(x_d, xd_dot)
         t1 = time.perf_counter()
@@ -207,9 +213,11 @@ class Controller:
             rep = state.memoized(f)
             if rep is not None:
                 break
+        np.subtract(out, self._prev, out=self._acc)  # (a run starts at rest: prev = 0)
+        self._acc /= self.dt
         self._prev[:] = out  # the controller's own copy: the caller may keep or change out
         state.finish()
         t2 = time.perf_counter()
         return StepResult(out, sol.status, sol.levels, sol.active, S_min, state.x_ee, x_d,
                           self._no_rep if rep is None else rep, corr, t2 - t0, t2 - t1,
-                          sol.late, sol.unavoidable)
+                          sol.late, sol.unavoidable, sol.jerk_relaxed)

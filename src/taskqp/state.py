@@ -41,7 +41,8 @@ class CycleState:
     Inputs (read-only properties):
         robot, world, dt [s]; q (nq,) [rad] measured; t [s]; x_d (3,) [m], xd_dot (3,) [m/s]
         the end-effector target; qdot_measured (nv,) [rad/s] or None; qdot_prev (nv,)
-        [rad/s] the controller's previous command; q_start (nq,) the first configuration
+        [rad/s] the controller's previous command; accel_prev (nv,) [rad/s^2] its
+        acceleration; q_start (nq,) the first configuration
         since the controller was made or reset.
 
     Queries (computed when first read in a cycle, then cached):
@@ -52,7 +53,9 @@ class CycleState:
         pair of the robot's own capsules (robot.self_pairs);
         :meth:`closest_pair`, :meth:`ee_pseudo_distance`, :meth:`frame_placement`,
         :meth:`frame_jacobian`, :meth:`memo`; :attr:`last_step` (the previous cycle's pair S
-        and the joint step since, which the controller records with :meth:`finish`).
+        and the joint step since, which the controller records with :meth:`finish`);
+        :attr:`qdot_box`, :attr:`qdot_boxes` and :attr:`last_qdot_boxes` (the command's box,
+        and each box constraint's own, this and the previous cycle).
     """
 
     def __init__(self, robot: RobotModel, world: World, dt: float, read_only: bool = False
@@ -75,6 +78,9 @@ class CycleState:
         self._q = np.zeros(robot.nq)
         self._q_start = np.zeros(robot.nq)
         self._prev = np.zeros(robot.nv)
+        self._no_acc = np.zeros(robot.nv)
+        self._no_acc.flags.writeable = False
+        self._acc = self._no_acc
         self._qd: NDArray[np.float64] | None = None
         self._t = 0.0
         self._x_d = np.zeros(3)
@@ -93,6 +99,10 @@ class CycleState:
         self._last_t = 0.0
         self._last_S = np.zeros((0, 0))  # (L, O) of the previous cycle, if _has_last
         self._has_last = False
+        self._no_boxes = np.zeros((0, robot.nv))
+        self._boxes = (self._no_boxes, self._no_boxes)  # each constraint's box, this cycle
+        self._last_lbs, self._last_ubs = self._no_boxes, self._no_boxes
+        self._has_last_box = False  # the previous cycle's boxes, for last_qdot_boxes
         self._dq = np.zeros(robot.nv)
         self._no_last = np.zeros((0, 0))
         self._no_box = np.zeros(0)
@@ -107,29 +117,39 @@ class CycleState:
         qdot_prev: NDArray[np.float64],
         q_start: NDArray[np.float64],
         qdot_measured: NDArray[np.float64] | None = None,
+        accel_prev: NDArray[np.float64] | None = None,
     ) -> None:
         """Start a cycle (called by the controller, never by a task): every cached query is
         dropped. The arrays are the controller's own; the state hands them out read-only."""
         self._q, self._t, self._prev, self._q_start = q, float(t), qdot_prev, q_start
         self._qd = qdot_measured
+        self._acc = self._no_acc if accel_prev is None else accel_prev
         self._kin = False
         self._pairs = None
         self._self = None
         self._rates = None
         self._ee_pd = None
         self._box = (self._no_box, self._no_box)
+        self._boxes = (self._no_boxes, self._no_boxes)
         if self._frames:
             self._frames.clear()
         if self._memo:
             self._memo.clear()
 
-    def set_box(self, lb: NDArray[np.float64], ub: NDArray[np.float64]) -> None:
-        """The box lb <= q_dot <= ub (nv,) [rad/s] of this cycle's constraints (called by the
-        QP mode before the constraint rows, which may read it as :attr:`qdot_box`)."""
+    def set_box(self, lb: NDArray[np.float64], ub: NDArray[np.float64],
+                lbs: NDArray[np.float64] | None = None, ubs: NDArray[np.float64] | None = None
+                ) -> None:
+        """The box lb <= q_dot <= ub (nv,) [rad/s] of this cycle's constraints, and the boxes
+        lbs, ubs (nb, nv) it combines (called by the QP mode before the constraint rows and
+        the yielding boxes, which may read them as :attr:`qdot_box`, :attr:`qdot_boxes`)."""
+        if lbs is None or ubs is None:
+            lbs = ubs = self._no_boxes
         if self.read_only:  # the mode's own arrays: hand out frozen copies
-            lb, ub = lb.copy(), ub.copy()
+            lb, ub, lbs, ubs = lb.copy(), ub.copy(), lbs.copy(), ubs.copy()
             _freeze(lb, ub)
+            _freeze(lbs, ubs)
         self._box = (lb, ub)
+        self._boxes = (lbs, ubs)
 
     @property
     def qdot_box(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -138,11 +158,33 @@ class CycleState:
         before that, or in projection mode, two empty arrays."""
         return self._box
 
+    @property
+    def qdot_boxes(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(lbs, ubs) (nb, nv) [rad/s]: each box constraint's own box, whose combination is
+        :attr:`qdot_box` (-BIG / +BIG where one sets no bound); (0, nv) before the QP mode set
+        them, or in projection mode."""
+        return self._boxes
+
+    @property
+    def last_qdot_boxes(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The previous cycle's :attr:`qdot_boxes` (how fast each limit moves: the jerk
+        limit's anticipation); (0, nv) on a first cycle or when it had none."""
+        if not self._has_last_box:
+            return self._no_boxes, self._no_boxes
+        return self._last_lbs, self._last_ubs
+
     def finish(self) -> None:
         """End a cycle (called by the controller after its command): remember q, t and, if
         the cycle evaluated them, the pairs' S, for :attr:`last_step` of the next cycle."""
         self._last_q[:] = self._q
         self._last_t = self._t
+        lbs, ubs = self._boxes
+        self._has_last_box = lbs.shape[0] > 0
+        if self._has_last_box:
+            if self._last_lbs.shape != lbs.shape:
+                self._last_lbs, self._last_ubs = np.empty_like(lbs), np.empty_like(ubs)
+            self._last_lbs[:] = lbs
+            self._last_ubs[:] = ubs
         self._has_last = self._pairs is not None
         if self._pairs is not None:
             S = self._pairs.S
@@ -153,6 +195,7 @@ class CycleState:
     def forget(self) -> None:
         """Forget the previous cycle (a new run)."""
         self._has_last = False
+        self._has_last_box = False
 
     def set_target(self, x_d: NDArray[np.float64], xd_dot: NDArray[np.float64]) -> None:
         """The end-effector target of this cycle (called by the controller)."""
@@ -170,6 +213,13 @@ class CycleState:
     @property
     def qdot_prev(self) -> NDArray[np.float64]:
         return self._prev
+
+    @property
+    def accel_prev(self) -> NDArray[np.float64]:
+        """(nv,) [rad/s^2] the acceleration of the previous command, (q_dot_prev - the one
+        before) / dt; zero on a controller's first cycle and after ``reset()`` (a run starts
+        at rest)."""
+        return self._acc
 
     @property
     def qdot_measured(self) -> NDArray[np.float64] | None:

@@ -11,6 +11,7 @@ from scipy.spatial.transform import Rotation
 
 from taskqp import dense, guard, state
 from taskqp.constraints import joint_acceleration_limit as jal
+from taskqp.constraints import joint_jerk_limit as jjl
 from taskqp.constraints import joint_position_limit as jpl
 from taskqp.constraints import joint_velocity_limit as jvl
 from taskqp.constraints import pseudo_distance as pd
@@ -236,7 +237,42 @@ def test_joint_boxes(seed, nv):
         close(ub, wu)
 
 
+@EX
+@given(seed=seeds, nv=st.integers(1, 8), nb=st.integers(0, 3), rated=st.booleans())
+def test_jerk_box(seed, nv, nb, rated):
+    rng = np.random.default_rng(seed)
+    prev, acc = rng.normal(size=nv), rng.normal(scale=30, size=nv)
+    j = rng.uniform(100, 6000, nv)
+    ubs = prev + rng.uniform(-0.1, 0.5, (nb, nv))
+    lbs = prev - rng.uniform(-0.1, 0.5, (nb, nv))
+    free = rng.random((nb, nv)) < 0.3
+    ubs[free], lbs[free] = 1e20, -1e20
+    last = (lbs + rng.normal(scale=0.01, size=(nb, nv)), ubs + rng.normal(scale=0.01,
+                                                                          size=(nb, nv)))
+    if not rated:
+        last = (np.zeros((0, nv)), np.zeros((0, nv)))
+    lb0, ub0 = prev - rng.uniform(0, 1, nv), prev + rng.uniform(0, 1, nv)
+    lb, ub = lb0.copy(), ub0.copy()
+    jjl._jerk_box(prev, acc, j, 0.5, 1e-3, lbs, ubs, *last, lb, ub)
+    want = twins.jerk_box(prev, acc, j, 0.5, 1e-3, lbs, ubs, *last, lb0, ub0)
+    close(lb, want[0])
+    close(ub, want[1])
+
+
 # -- qp ---------------------------------------------------------------------------------------
+@EX
+@given(seed=seeds, nv=st.integers(1, 8))
+def test_within(seed, nv):
+    rng = np.random.default_rng(seed)
+    lb, ub = -rng.uniform(0, 2, nv), rng.uniform(0, 2, nv)
+    c, w = rng.normal(scale=2, size=nv), rng.uniform(0, 0.5, nv)
+    got = qp._within(lb, ub, c - w, c + w)
+    want = twins.within(lb, ub, c - w, c + w)
+    close(got[0], want[0])
+    close(got[1], want[1])
+    assert np.all(got[0] <= got[1]) and np.all(got[0] >= lb) and np.all(got[1] <= ub)
+
+
 @EX
 @given(seed=seeds, nb=st.integers(0, 4), nv=st.integers(1, 8))
 def test_combine_boxes_and_binding(seed, nb, nv):
@@ -520,6 +556,7 @@ TESTED = {
     "tracking._feedback", "repulsion._field", "repulsion._adjustment", "pseudo_distance._barriers",
     "pseudo_distance._rows", "joint_velocity_limit._velocity_box",
     "joint_position_limit._position_box", "joint_acceleration_limit._acceleration_box",
+    "joint_jerk_limit._jerk_box", "qp._within",
     "qp._combine_boxes", "qp._binding", "qp._normal_equations", "qp._finite_rows", "qp._inside",
     "qp._unreachable",
     "qp._lower_level", "qp._lower_rows", "projection._project", "guard._bounds", "guard._apply",

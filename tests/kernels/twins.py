@@ -267,7 +267,45 @@ def acceleration_box(prev, a, dt, lb, ub):
     return np.maximum(lb, prev - a * dt), np.minimum(ub, prev + a * dt)
 
 
+def jerk_box(prev, acc, j, share, dt, lbs, ubs, lbs_last, ubs_last, lb, ub):
+    """The jerk box: accelerations within j dt of acc, capped by every bounded limit's
+    c^2 / (2 share j) + c dt <= w (gap w, closing rate c against the bound's rate), crossing
+    caps resolved towards acc."""
+    jd = j * dt
+    lo, hi = acc - jd, acc + jd
+    if len(lbs):
+        rated = len(lbs_last) == len(lbs)
+        for bounds, last, sign in ((ubs, ubs_last, 1.0), (lbs, lbs_last, -1.0)):
+            ok = np.abs(bounds) < 1e6
+            rate = np.where(ok & (np.abs(last) < 1e6), (bounds - last) / dt, 0.0) if rated \
+                else np.zeros_like(bounds)
+            w = np.maximum(sign * (bounds - prev), 0.0)
+            js = share * j
+            cap = rate - sign * js * dt + sign * np.sqrt((js * dt) ** 2 + 2 * js * w)
+            cap = np.where(ok, cap, sign * np.inf)
+            if sign > 0:
+                hi = np.minimum(hi, cap.min(axis=0))
+            else:
+                lo = np.maximum(lo, cap.max(axis=0))
+    cross = hi < lo
+    h2 = np.clip(hi, acc - jd, acc + jd)
+    l2 = np.clip(lo, acc - jd, acc + jd)
+    mid = 0.5 * (h2 + l2)
+    h2, l2 = np.where(h2 < l2, mid, h2), np.where(h2 < l2, mid, l2)
+    hi, lo = np.where(cross, h2, hi), np.where(cross, l2, lo)
+    return np.maximum(lb, prev + lo * dt), np.minimum(ub, prev + hi * dt)
+
+
 # -- controllers/qp.py ----------------------------------------------------------------------
+def within(lb, ub, lb_y, ub_y):
+    """The intersection of two boxes; where they miss, the first box's point nearest the
+    second."""
+    lo, hi = np.maximum(lb, lb_y), np.minimum(ub, ub_y)
+    near = np.where(ub_y < lb, lb, ub)
+    miss = lo > hi
+    return np.where(miss, near, lo), np.where(miss, near, hi)
+
+
 def combine_boxes(lbs, ubs):
     lb = np.maximum(lbs.max(axis=0, initial=-BIG), -BIG)
     ub = np.minimum(ubs.min(axis=0, initial=BIG), BIG)

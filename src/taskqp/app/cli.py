@@ -171,6 +171,7 @@ def summary(m: dict[str, Any]) -> str:
         f"  joint limits     position excess {jl['max_position_excess']:.4f} rad   "
         f"velocity up to {jl['max_velocity_ratio']:.2f} x limit   "
         f"max accel {m['max_joint_acceleration']:.0f} rad/s^2",
+        *_jerk_line(m.get("jerk")),
         f"  cycle time       median {ct['median']:.0f} us   p99 {ct['p99']:.0f} us   "
         f"infeasible cycles {m['infeasible_cycles']} (degraded {m['degraded_cycles']}"
         + (f", unavoidable {m['unavoidable_cycles']}" if m.get("unavoidable_cycles") else "")
@@ -193,6 +194,24 @@ def summary(m: dict[str, Any]) -> str:
         + ("" if not m.get("self_collided") else "; SELF-COLLIDED"),
     ]
     return "\n".join(lines)
+
+
+def _jerk_line(j: dict[str, Any] | None) -> list[str]:
+    """The summary's line on the commands' jerk (none for metrics written before it)."""
+    if j is None:
+        return []
+    line = f"  commands         max jerk {j['max']:.0f} rad/s^3"
+    if j["limit"] is not None:
+        line += (f" (limit {_limit(j['limit'])}: {j['cycles_over_limit']} cycles over, "
+                 f"{j['relaxed_cycles']} relaxed for a barrier or limit)")
+    return [line]
+
+
+def _limit(value: float | list[float]) -> str:
+    """A limit of metrics.json (one, or one per joint) for the summary."""
+    if isinstance(value, list):
+        return f"{min(value):.0f}" if len(set(value)) == 1 else "/".join(f"{v:.0f}" for v in value)
+    return f"{value:.0f}"
 
 
 def cmd_run(args: argparse.Namespace) -> int:

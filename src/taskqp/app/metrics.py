@@ -233,6 +233,38 @@ def orientation_drift(res: Result) -> float:
     return worst
 
 
+#: [rad/s] a command within this of the jerk limit's box is within the limit (the output
+#: guard's tolerance: a correction smaller than it is not counted either)
+JERK_TOLERANCE = 1e-6
+
+
+def command_jerk(qdot: NDArray[np.float64], dt: float, j_max: Any,
+                 relaxed: NDArray[np.bool_]) -> dict[str, Any]:
+    """The jerk of the commands as a robot receives them: (q_dot_k - 2 q_dot_{k-1} +
+    q_dot_{k-2}) / dt^2 [rad/s^3], from rest (two zero commands before the first, as the
+    controller starts); with the stack's limit j_max (None: no JointJerkLimits), the cycles
+    whose command exceeds it beyond JERK_TOLERANCE / dt^2 and the cycles the controller
+    said it relaxed the limit (StepResult.jerk_relaxed)."""
+    nv = qdot.shape[1] if qdot.ndim == 2 else 0
+    padded = np.vstack([np.zeros((2, nv)), qdot])
+    jerk = np.abs(np.diff(padded, n=2, axis=0)) / dt**2  # (T, nv)
+    entry: dict[str, Any] = {
+        "max": float(jerk.max(initial=0.0)),
+        "p99": float(np.percentile(jerk.max(axis=1), 99)) if len(jerk) else 0.0,
+        "limit": None, "cycles_over_limit": None,
+        "relaxed_cycles": int(np.sum(relaxed)) if relaxed.size else 0,
+    }
+    if j_max is not None:
+        lim = np.broadcast_to(np.asarray(j_max, dtype=float), (nv,))
+        over = np.any(jerk > lim + JERK_TOLERANCE / dt**2, axis=1)
+        entry["limit"] = [float(v) for v in lim] if np.ndim(j_max) else float(j_max)
+        entry["cycles_over_limit"] = int(np.sum(over))
+        # an excess the controller did not say it made (a guard correction, a solver's slip)
+        entry["over_limit_unannounced"] = int(np.sum(over & ~relaxed)) if relaxed.size \
+            else int(np.sum(over))
+    return entry
+
+
 def _unavoidable_intervals(res: Result, iv: list[list[float]]) -> list[bool]:
     """For each collision interval [t0, t1]: whether a cycle within ``UNAVOIDABLE_LEAD``
     before t0 (or the one containing it) was unavoidable."""
@@ -302,6 +334,11 @@ def compute_metrics(res: Result, resolution: float = RESOLUTION, budget: float =
     excess = np.where(np.isfinite(excess), excess, 0.0)
     vratio = np.abs(res.qdot) / robot.v_max
     acc = np.abs(np.diff(res.qdot, axis=0)) / dt if len(res.qdot) > 1 else np.zeros((1, 1))
+    from ..constraints import JointJerkLimits
+
+    jerks = [c for c in stack.constraints if isinstance(c, JointJerkLimits)]
+    jerk_entry = command_jerk(res.qdot, dt, jerks[0].j_max if jerks else None,
+                              res.jerk_relaxed)
     ct = res.cycle_time * 1e6
     st = res.solve_time * 1e6
     return {
@@ -355,6 +392,7 @@ def compute_metrics(res: Result, resolution: float = RESOLUTION, budget: float =
             "velocity_ratio_per_joint": [float(v) for v in np.nanmax(vratio, axis=0)],
         },
         "max_joint_acceleration": float(acc.max()),
+        "jerk": jerk_entry,
         "cycle_time_us": {
             "median": float(np.median(ct)),
             "p99": float(np.percentile(ct, 99)),

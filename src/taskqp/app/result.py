@@ -34,6 +34,8 @@ class Result:
         late: (T,) True where the solve ran past the stack's time_limit and sent what it had.
         unavoidable: (T,) True where level 1 failed because an obstacle moved faster than the
             limits let the arm retreat (StepResult.unavoidable).
+        jerk_relaxed: (T,) True where the command left the jerk limit's box for a barrier or
+            a hard limit (StepResult.jerk_relaxed).
         obstacle_center, obstacle_rotation: (T + 1, O, 3), (T + 1, O, 3, 3): each obstacle's
             pose at each sample (constant for a still obstacle).
         metrics: the metrics.json dictionary.
@@ -59,6 +61,7 @@ class Result:
     active: dict[str, NDArray[np.bool_]] = field(default_factory=dict)
     late: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=bool))
     unavoidable: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    jerk_relaxed: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=bool))
     obstacle_center: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 0, 3)))
     obstacle_rotation: NDArray[np.float64] = field(
         default_factory=lambda: np.zeros((0, 0, 3, 3)))
@@ -80,6 +83,6 @@ class Result:
             solve_time=self.solve_time[:n], ok=self.ok[:n], degraded=self.degraded[:n],
             guard_correction=self.guard_correction[:n],
             active={k: v[:n] for k, v in self.active.items()}, late=self.late[:n],
-            unavoidable=self.unavoidable[:n],
+            unavoidable=self.unavoidable[:n], jerk_relaxed=self.jerk_relaxed[:n],
             obstacle_center=self.obstacle_center[: n + 1],
             obstacle_rotation=self.obstacle_rotation[: n + 1], sent=min(self.sent, n))

@@ -79,6 +79,7 @@ def simulate(
         active={c: np.zeros(T, dtype=bool) for c in ctrl.constraint_names},
         late=np.zeros(T, dtype=bool),
         unavoidable=np.zeros(T, dtype=bool),
+        jerk_relaxed=np.zeros(T, dtype=bool),
         obstacle_center=np.repeat(world.center[None], T + 1, axis=0),
         obstacle_rotation=np.repeat(world.rotation[None], T + 1, axis=0),
     )
@@ -167,6 +168,7 @@ def _loop(res: Result, ctrl: Controller, scenario: Scenario,
         res.guard_correction[k] = step.guard_correction
         res.late[k] = step.late
         res.unavoidable[k] = step.unavoidable
+        res.jerk_relaxed[k] = step.jerk_relaxed
         for name in step.active:
             active[name][k] = True
         q = pin.integrate(model, q, step.qdot * dt)

@@ -30,6 +30,9 @@ class Constraint(ABC):  # noqa: B024 (a constraint overrides rows(), box() or bo
 
     #: rows are checked at the boundary (shape, dtype, memory order) unless trusted
     trusted: bool = False
+    #: a box that gives way to the other constraints where they cannot all hold (the jerk
+    #: limit: :class:`~taskqp.constraints.JointJerkLimits`); the QP mode counts the cycle
+    yields: bool = False
 
     def rows(self, state: CycleState) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """(G (k, nv), h (k,)): G q_dot <= h."""

@@ -41,6 +41,9 @@ class Solution(NamedTuple):
             more than any command inside the joint limits' box can give while an obstacle
             moves: the escape is physically impossible (docs/moving-obstacles.md); the
             ladder's command is the best the limits allow.
+        jerk_relaxed: the command leaves the jerk limit's box (a yielding box: QP mode with
+            :class:`~taskqp.constraints.JointJerkLimits`): a barrier or a hard limit needed
+            a larger change of acceleration than the limit allows.
     """
 
     qdot: NDArray[np.float64]
@@ -48,6 +51,7 @@ class Solution(NamedTuple):
     active: tuple[str, ...] = ()
     late: bool = False
     unavoidable: bool = False
+    jerk_relaxed: bool = False
 
     @property
     def status(self) -> LevelStatus:

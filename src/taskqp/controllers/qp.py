@@ -80,7 +80,10 @@ class QPController:
         self.levels = [Level.of(lv) for lv in levels]
         self.constraints = list(constraints)
         # only the constraints that override box() / rows() are called for them each cycle
-        self._boxes = [c for c in self.constraints if type(c).box is not Constraint.box]
+        boxes = [c for c in self.constraints if type(c).box is not Constraint.box]
+        # the boxes that yield (the jerk limit) last: the others' box is combined without them
+        self._boxes = [c for c in boxes if not c.yields] + [c for c in boxes if c.yields]
+        self._n_hard = len(boxes) - sum(c.yields for c in boxes)
         self._rows = [c for c in self.constraints if type(c).rows is not Constraint.rows]
         self._names = tuple(type(c).__name__ for c in self._rows + self._boxes)
         self.backend = backend
@@ -103,6 +106,7 @@ class QPController:
         self._lbs, self._ubs = np.empty((nb, nv)), np.empty((nb, nv))  # one box per constraint
         self._box_rows = [(c, self._lbs[i], self._ubs[i]) for i, c in enumerate(self._boxes)]
         self._row_end = np.zeros(len(self._rows), dtype=np.int64)
+        self._hard = self._yield = (self._no_b, self._no_b)  # this cycle's boxes, if yielding
 
     def constraint_rows(
         self, state: CycleState
@@ -115,11 +119,19 @@ class QPController:
         lbs, ubs = self._lbs, self._ubs
         lbs.fill(-BIG)
         ubs.fill(BIG)
-        for c, lb_c, ub_c in self._box_rows:
+        nh = self._n_hard
+        for c, lb_c, ub_c in self._box_rows[:nh]:
             c.box(state, lb_c, ub_c)
         # a joint beyond a limit: the box must stay non-empty (lb <= ub)
-        lb, ub = _combine_boxes(lbs, ubs)
-        state.set_box(lb, ub)  # what the next command can be (the barrier's curvature, braking)
+        lb, ub = _combine_boxes(lbs[:nh], ubs[:nh])
+        # what the next command can be (the barrier's curvature, braking; the jerk limit)
+        state.set_box(lb, ub, lbs[:nh], ubs[:nh])
+        if nh < lbs.shape[0]:  # a yielding box (the jerk limit), which may read that box
+            for c, lb_c, ub_c in self._box_rows[nh:]:
+                c.box(state, lb_c, ub_c)
+            self._hard = (lb, ub)
+            self._yield = _combine_boxes(lbs[nh:], ubs[nh:])
+            lb, ub = _within(lb, ub, *self._yield)
         Gs, hs = [], []
         m = 0
         for i, c in enumerate(self._rows):
@@ -143,21 +155,28 @@ class QPController:
         trouble.
 
         The ladder when level 1 cannot be solved:
-          rung 0: solved as posed ("solved");
+          rung 0: solved as posed ("solved"); with a yielding box (the jerk limit), solved
+                  again without it when it makes level 1 infeasible (still "solved", and
+                  the Solution says ``jerk_relaxed``);
           rung 1: the inequality rows are softened, G q_dot - s <= h with s >= 0 and a
                   penalty ``slack_weight`` |s|^2, so the nearest-to-feasible command is used
                   ("softened");
-          rung 2: brake: q_dot = 0 clipped to the box, the joint-limit barrier ("braked").
+          rung 2: brake: q_dot = 0 clipped to the box (without a yielding box), the
+                  joint-limit barrier ("braked").
         A failed lower level keeps the levels above ("degraded"). Past ``time_limit`` no
         level starts: the cycle is late (:class:`Solution`).
         """
         start = self.clock()
         G, h, lb, ub = self.constraint_rows(state)
         n_levels = len(self.levels)
+        yielding = self._n_hard < len(self._boxes)
+        lb_y, ub_y = self._yield
         if not _finite_rows(G, h, lb, ub):  # NaN or inf from a constraint: brake
+            if yielding:
+                lb, ub = self._hard
             brake = np.clip(np.zeros(self._nv), lb, ub)
             return Solution(np.where(np.isfinite(brake), brake, 0.0),
-                            braked(n_levels))
+                            braked(n_levels), jerk_relaxed=yielding)
         qdot = None
         upper: list[NDArray[np.float64]] = []
         status: list[LevelStatus] = []
@@ -185,6 +204,10 @@ class QPController:
                 H, g, finite = _normal_equations(A, b, self.eps)
                 x, level_ok = (self._solve_first(H, g, G, h, lb, ub) if finite
                                else (None, False))
+                if not level_ok and yielding:  # the jerk box gives way before any barrier
+                    lb, ub = self._hard
+                    if finite and not self._past(start):
+                        x, level_ok = self._solve_first(H, g, G, h, lb, ub)
                 if not level_ok and self._past(start):
                     late = True  # no time for the softened solve: the brake
                     status.append("braked")
@@ -203,13 +226,18 @@ class QPController:
                 upper.append(A[:kept] if kept < A.shape[0] else A)
         status += ["skipped"] * (n_levels - len(status))
         if qdot is None or "braked" in status:  # nothing to solve, or level 1 failed: brake
+            if yielding and "braked" in status:
+                lb, ub = self._hard  # the brake the limits allow, not the smoothest one
             qdot = np.clip(np.zeros(self._nv), lb, ub)
         active = _binding(qdot, G, h, self._row_end, self._lbs, self._ubs, lb, ub,
                           self.active_tol)
         names = tuple(self._names[i] for i in np.flatnonzero(active)) if active.any() else ()
         unavoidable = (status[0] in ("softened", "braked") and state.world.moving
                        and G.shape[0] > 0 and bool(_unreachable(G, h, lb, ub, self.active_tol)))
-        return Solution(qdot, tuple(status), names, late, unavoidable)
+        # the command leaves the jerk box: it gave way to the barriers or limits
+        relaxed = yielding and not _inside(qdot, self._no_eq, self._no_b, lb_y, ub_y,
+                                           self.active_tol)
+        return Solution(qdot, tuple(status), names, late, unavoidable, relaxed)
 
     def _past(self, start: float) -> bool:
         """Whether this cycle's solve, started at ``start`` [s], is past the time limit."""
@@ -351,6 +379,21 @@ def _combine_boxes(lbs, ubs):
     for j in range(nv):
         lb[j] = min(lb[j], ub[j])
     return lb, ub
+
+
+@kernel
+def _within(lb, ub, lb_y, ub_y):
+    """The box (nv,) of a yielding box lb_y, ub_y inside the box lb, ub of the other
+    constraints: their intersection, and where a joint's two miss, the point of lb, ub
+    nearest to lb_y, ub_y (the others win)."""
+    nv = lb.shape[0]
+    lo, hi = np.empty(nv), np.empty(nv)
+    for j in range(nv):
+        lo[j] = max(lb[j], lb_y[j])
+        hi[j] = min(ub[j], ub_y[j])
+        if lo[j] > hi[j]:
+            lo[j] = hi[j] = lb[j] if ub_y[j] < lb[j] else ub[j]
+    return lo, hi
 
 
 @kernel
