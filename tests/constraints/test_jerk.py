@@ -140,10 +140,13 @@ def test_paper_run_with_the_jerk_limit(paper_runs):
     jerk = m["jerk"]
     assert jerk["limit"] == 5000.0
     assert jerk["over_limit_unannounced"] == 0
-    assert jerk["cycles_over_limit"] <= jerk["relaxed_cycles"] <= 10  # of 3000 (2 measured)
+    assert jerk["cycles_over_limit"] <= jerk["relaxed_cycles"] <= 10  # of 3000 (1 measured)
     assert plain["jerk"]["max"] > 10 * 5000.0  # without it: acceleration steps of 2 a_max
     assert not m["collided"] and not m["self_collided"]
     assert all(o["margin_slack"] >= -1e-6 for o in m["obstacles"] if o["margin"] is not None)
     assert m["joint_limits"]["max_position_excess"] <= 5e-6  # q0's own
     assert m["infeasible_cycles"] == 0
     assert m["tracking_error"]["final"] < 5e-3
+    # no ringing at the limit: the greedy jerk box (before approach()) rode it in half of
+    # all cycles on this scene (1467 of 3000); now near the obstacle only (144 measured)
+    assert jerk["cycles_at_limit"] <= 300

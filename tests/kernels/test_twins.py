@@ -61,7 +61,11 @@ def test_value_slope_minimiser_local_world(seed):
         close(np.array(got[1:]), want[1])
     N, U, lam = rng.normal(size=3), rng.normal(size=3), float(rng.random())
     close(segment._slope(N, U, lam, h, e), twins.slope(N, U, lam, h, e))
-    close(segment._minimiser(N, U, h, e, 20, 5), twins.minimiser(N, U, h, e, 20, 5), 1e-7)
+    got, want = segment._minimiser(N, U, h, e, 20, 5), twins.minimiser(N, U, h, e, 20, 5)
+    # the same minimum: S to rounding; lambda to 1e-6 (the kernel's fifth Newton step can stop
+    # 2e-7 short on a flat slope where the twin's lands, seed 28329: S differs by 3e-13)
+    close(twins.value(N + got * U, h, e)[0], twins.value(N + want * U, h, e)[0])
+    close(got, want, 1e-6)
     R = Rotation.random(random_state=seed % 2**31).as_matrix()
     close(segment._local(R, *u), R.T @ u)
     close(segment._world(R, *u), R @ u)
@@ -257,6 +261,22 @@ def test_jerk_box(seed, nv, nb, rated):
     want = twins.jerk_box(prev, acc, j, 0.5, 1e-3, lbs, ubs, *last, lb0, ub0)
     close(lb, want[0])
     close(ub, want[1])
+
+
+@EX
+@given(seed=seeds, nv=st.integers(1, 8))
+def test_toward(seed, nv):
+    rng = np.random.default_rng(seed)
+    prev, acc, j = rng.normal(size=nv), rng.normal(scale=30, size=nv), rng.uniform(100, 6000, nv)
+    target = prev + rng.normal(scale=0.05, size=nv)
+    lb0 = prev + (acc - j * 1e-3) * 1e-3
+    ub0 = prev + (acc + j * 1e-3) * 1e-3
+    lb, ub = lb0.copy(), ub0.copy()
+    jjl._toward(prev, acc, j, 1e-3, target, lb, ub)
+    want = twins.toward(prev, acc, j, 1e-3, target, lb0, ub0)
+    close(lb, want[0])
+    close(ub, want[1])
+    assert np.all(lb <= ub) and np.all(lb >= lb0) and np.all(ub <= ub0)
 
 
 # -- qp ---------------------------------------------------------------------------------------
@@ -556,7 +576,7 @@ TESTED = {
     "tracking._feedback", "repulsion._field", "repulsion._adjustment", "pseudo_distance._barriers",
     "pseudo_distance._rows", "joint_velocity_limit._velocity_box",
     "joint_position_limit._position_box", "joint_acceleration_limit._acceleration_box",
-    "joint_jerk_limit._jerk_box", "qp._within",
+    "joint_jerk_limit._jerk_box", "joint_jerk_limit._toward", "qp._within",
     "qp._combine_boxes", "qp._binding", "qp._normal_equations", "qp._finite_rows", "qp._inside",
     "qp._unreachable",
     "qp._lower_level", "qp._lower_rows", "projection._project", "guard._bounds", "guard._apply",

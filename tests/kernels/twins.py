@@ -296,6 +296,16 @@ def jerk_box(prev, acc, j, share, dt, lbs, ubs, lbs_last, ubs_last, lb, ub):
     return np.maximum(lb, prev + lo * dt), np.minimum(ub, prev + hi * dt)
 
 
+def toward(prev, acc, j, dt, target, lb, ub):
+    """The jerk box shaped so that each joint can stop accelerating at target."""
+    jd, g = j * dt, target - prev
+    hi = np.maximum(-jd + np.sqrt(jd**2 + 2 * j * np.maximum(g, 0)), acc - jd)
+    lo = np.minimum(jd - np.sqrt(jd**2 + 2 * j * np.maximum(-g, 0)), acc + jd)
+    ub2 = np.where(g >= 0, np.maximum(np.minimum(ub, prev + hi * dt), lb), ub)
+    lb2 = np.where(g < 0, np.minimum(np.maximum(lb, prev + lo * dt), ub), lb)
+    return lb2, ub2
+
+
 # -- controllers/qp.py ----------------------------------------------------------------------
 def within(lb, ub, lb_y, ub_y):
     """The intersection of two boxes; where they miss, the first box's point nearest the

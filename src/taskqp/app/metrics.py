@@ -251,7 +251,7 @@ def command_jerk(qdot: NDArray[np.float64], dt: float, j_max: Any,
     entry: dict[str, Any] = {
         "max": float(jerk.max(initial=0.0)),
         "p99": float(np.percentile(jerk.max(axis=1), 99)) if len(jerk) else 0.0,
-        "limit": None, "cycles_over_limit": None,
+        "limit": None, "cycles_over_limit": None, "cycles_at_limit": None,
         "relaxed_cycles": int(np.sum(relaxed)) if relaxed.size else 0,
     }
     if j_max is not None:
@@ -259,6 +259,8 @@ def command_jerk(qdot: NDArray[np.float64], dt: float, j_max: Any,
         over = np.any(jerk > lim + JERK_TOLERANCE / dt**2, axis=1)
         entry["limit"] = [float(v) for v in lim] if np.ndim(j_max) else float(j_max)
         entry["cycles_over_limit"] = int(np.sum(over))
+        # how often the limit binds (within 1 %): a loop that rings at it binds every cycle
+        entry["cycles_at_limit"] = int(np.sum(np.any(jerk >= 0.99 * lim, axis=1)))
         # an excess the controller did not say it made (a guard correction, a solver's slip)
         entry["over_limit_unannounced"] = int(np.sum(over & ~relaxed)) if relaxed.size \
             else int(np.sum(over))

@@ -15,10 +15,22 @@ from .files import atomic  # noqa: E402
 from .result import Result  # noqa: E402
 
 
+def _jerk(r: Result) -> np.ndarray:
+    """(T,) the largest |(q_dot_k - 2 q_dot_{k-1} + q_dot_{k-2})| / dt^2 over the joints of
+    each command, from rest (as metrics.command_jerk)."""
+    qd = r.qdot
+    if not len(qd):
+        return np.zeros(0)
+    padded = np.vstack([np.zeros((2, qd.shape[1])), qd])
+    return np.abs(np.diff(padded, n=2, axis=0)).max(axis=1) / r.scenario.dt**2
+
+
 def compare_figure(results: Sequence[Result], path: str | Path) -> Path:
-    """End-effector paths (top view), minimum pseudo-distance and tracking error of each run."""
+    """End-effector paths (top view), minimum pseudo-distance, tracking error and the jerk of
+    the commands of each run."""
     sc = results[0].scenario
-    fig, (ax_p, ax_s, ax_e) = plt.subplots(1, 3, figsize=(16, 5), constrained_layout=True)
+    fig, axes = plt.subplots(2, 2, figsize=(14, 10), constrained_layout=True)
+    (ax_p, ax_s), (ax_e, ax_j) = axes
     ts = np.linspace(0.0, sc.duration, 400)
     ref = sc.reference.sample(ts)
     ax_p.plot(ref[:, 0], ref[:, 1], "k--", lw=1, label="desired")
@@ -37,6 +49,12 @@ def compare_figure(results: Sequence[Result], path: str | Path) -> Path:
         if r.S_min.shape[1]:
             ax_s.plot(r.t, r.S_min.min(axis=1), color=c, lw=1.2, label=r.stack.name)
         ax_e.plot(r.t, 1e3 * r.error, color=c, lw=1.2, label=r.stack.name)
+        jerk = _jerk(r)
+        if len(jerk):
+            ax_j.plot(r.t[1:], np.maximum(jerk, 1.0), color=c, lw=0.8, label=r.stack.name)
+        limit = r.metrics.get("jerk", {}).get("limit")
+        if isinstance(limit, float):
+            ax_j.axhline(limit, color=c, ls="--", lw=1, label=f"{r.stack.name}: its limit")
     ax_p.set(xlabel="x [m]", ylabel="y [m]", title="end-effector path (top view)")
     ax_p.set_aspect("equal")
     ax_p.legend(fontsize=8, loc="best")
@@ -49,7 +67,10 @@ def compare_figure(results: Sequence[Result], path: str | Path) -> Path:
     ax_s.legend(fontsize=8)
     ax_e.set(xlabel="time [s]", ylabel="|x_d - x| [mm]", title="tracking error")
     ax_e.legend(fontsize=8)
-    for ax in (ax_s, ax_e):
+    ax_j.set(xlabel="time [s]", ylabel="largest |jerk| over the joints [rad/s^3]",
+             title="jerk of the commands sent (from rest; metrics.json 'jerk')", yscale="log")
+    ax_j.legend(fontsize=8)
+    for ax in (ax_s, ax_e, ax_j):
         ax.grid(alpha=0.3)
     with atomic(path) as tmp:
         fig.savefig(tmp, dpi=110)

@@ -44,6 +44,13 @@ class Constraint(ABC):  # noqa: B024 (a constraint overrides rows(), box() or bo
         """Tighten lb (nv,) and ub (nv,) [rad/s] in place."""
         return None
 
+    def approach(self, state: CycleState, target: NDArray[np.float64],
+                 lb: NDArray[np.float64], ub: NDArray[np.float64]) -> None:
+        """A yielding box only: tighten lb, ub (nv,) [rad/s] (its box) in place so that the
+        command approaches ``target`` (nv,) [rad/s], what the stack sends without it, the way
+        this constraint wants (the jerk limit: without overshooting it). Default: nothing."""
+        return None
+
 
 class Barrier(Constraint):
     """A constraint h(q, t) >= 0 kept by the discrete-time barrier of this module.

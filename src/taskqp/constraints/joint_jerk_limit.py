@@ -28,30 +28,33 @@ class JointJerkLimits(Constraint):
     This is the finite-difference jerk (q_dot_k - 2 q_dot_{k-1} + q_dot_{k-2}) / dt^2 that a
     robot's controller sees (libfranka rejects more than 5000 rad/s^3 on the Panda and FR3).
 
-    The box **yields** to the other constraints (``yields = True``): the QP mode intersects it
-    with the box of the velocity, acceleration and position limits, and where a joint's two
-    boxes miss it takes the point of the hard box nearest to the jerk box; when level 1 is then
-    infeasible, it is solved again without the jerk box before any barrier is softened. Either
-    way the cycle is counted (``StepResult.jerk_relaxed``): smoothness gives way, a barrier
-    never does for it. The barriers' braking cap reads the box without it (a_max is reached
-    only a_max / j_max later: docs/smooth-commands.md).
+    The box **yields** to the other constraints (``yields = True``): the QP mode solves the
+    stack without it first, then, if that command leaves the box, again inside it (where a
+    joint's jerk box misses the hard limits' box, at the point of the hard box nearest to
+    it), with each joint shaped to approach the first command without overshooting it
+    (:meth:`approach`: a greedy step to the edge of the box overshoots, and the loop rings
+    at the limit; on the paper scene half of all cycles did). When level 1 cannot be solved
+    there, nor in the bare box, the first command is sent and the cycle counted
+    (``StepResult.jerk_relaxed``): smoothness gives way, a barrier never does for it. The
+    barriers' braking cap reads the box without it (a_max is reached only a_max / j_max
+    later: docs/smooth-commands.md).
 
-    With ``anticipate`` the box also keeps each joint able to meet the other limits' box
+    With ``anticipate`` the box also keeps each joint able to meet the other limits' boxes
     (speed, position, acceleration limits) without exceeding j_max: a joint approaching its
     speed limit, or a position limit's shrinking bound, starts to decelerate early enough, as
     a jerk-limited trajectory generator would (``_jerk_box``). The barrier rows of obstacles
     and self-collision are not anticipated: their cycles are counted.
 
-    The approach counts on ``share`` of j_max: a bound that moves with the joint (the
+    That anticipation counts on ``share`` of j_max: a bound that moves with the joint (the
     position barrier's, rate (q_upper - q)) curves as the joint accelerates, and the rest of
     j_max follows that curvature (tests/constraints/test_jerk.py drives one joint at full
     effort into every limit: with share 0.5 no approach needs more than j_max when the
-    position barrier's gain times the speed limit is below 0.8 a_max).
+    position barrier's gain times the speed limit is below 0.8 a_max; with share 1 some do).
 
     Attributes:
         j_max: one limit for every joint, or one per joint [rad/s^3].
-        anticipate: approach the other limits' box within j_max (else only the jerk box).
-        share: the fraction of j_max the approach counts on, in (0, 1].
+        anticipate: approach the other limits' boxes within j_max (else only the jerk box).
+        share: the fraction of j_max the anticipation counts on, in (0, 1].
     """
 
     j_max: float | ArrayLike = 5000.0
@@ -85,6 +88,19 @@ class JointJerkLimits(Constraint):
         lbs_last, ubs_last = state.last_qdot_boxes
         _jerk_box(state.qdot_prev, state.accel_prev, j, float(self.share), state.dt, lbs, ubs,
                   lbs_last, ubs_last, lb, ub)
+
+
+    def approach(self, state: CycleState, target: NDArray[np.float64],
+                 lb: NDArray[np.float64], ub: NDArray[np.float64]) -> None:
+        """Each joint approaches the command ``target`` (nv,) [rad/s] the stack sends without
+        the jerk limit no faster than j_max can stop its acceleration at it (a greedy step to
+        the edge of the jerk box would overshoot, and the loop rings at the limit). The whole
+        of j_max: the target is no hard limit, a little overshoot of a moving one is harmless.
+        """
+        j = self._j
+        if j is None or j.shape[0] != lb.shape[0]:
+            return  # (box() sets it, and runs first)
+        _toward(state.qdot_prev, state.accel_prev, j, state.dt, target, lb, ub)
 
 
 _NONE = np.zeros((0, 0))
@@ -127,3 +143,21 @@ def _jerk_box(prev, acc, j, share, dt, lbs, ubs, lbs_last, ubs_last, lb, ub):
                 hi = lo = 0.5 * (hi + lo)
         lb[n] = max(lb[n], v + lo * dt)
         ub[n] = min(ub[n], v + hi * dt)
+
+
+@kernel
+def _toward(prev, acc, j, dt, target, lb, ub):
+    """lb, ub (nv,) tightened in place so that each joint's acceleration towards target
+    (nv,) is one from which j can still bring it to zero at the target (gap g:
+    a <= -j dt + sqrt((j dt)^2 + 2 j g)), never tighter than the jerk box's far side
+    (acc -/+ j dt), and lb <= ub kept."""
+    for n in range(prev.shape[0]):
+        v, a = prev[n], acc[n]
+        jd = j[n] * dt
+        g = target[n] - v
+        if g >= 0.0:
+            hi = max(-jd + math.sqrt(jd * jd + 2.0 * j[n] * g), a - jd)
+            ub[n] = max(min(ub[n], v + hi * dt), lb[n])
+        else:
+            lo = min(jd - math.sqrt(jd * jd - 2.0 * j[n] * g), a + jd)
+            lb[n] = min(max(lb[n], v + lo * dt), ub[n])

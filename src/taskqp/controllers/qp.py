@@ -106,7 +106,7 @@ class QPController:
         self._lbs, self._ubs = np.empty((nb, nv)), np.empty((nb, nv))  # one box per constraint
         self._box_rows = [(c, self._lbs[i], self._ubs[i]) for i, c in enumerate(self._boxes)]
         self._row_end = np.zeros(len(self._rows), dtype=np.int64)
-        self._hard = self._yield = (self._no_b, self._no_b)  # this cycle's boxes, if yielding
+        self._yield = (self._no_b, self._no_b)  # this cycle's yielding box, if any
 
     def constraint_rows(
         self, state: CycleState
@@ -129,9 +129,7 @@ class QPController:
         if nh < lbs.shape[0]:  # a yielding box (the jerk limit), which may read that box
             for c, lb_c, ub_c in self._box_rows[nh:]:
                 c.box(state, lb_c, ub_c)
-            self._hard = (lb, ub)
             self._yield = _combine_boxes(lbs[nh:], ubs[nh:])
-            lb, ub = _within(lb, ub, *self._yield)
         Gs, hs = [], []
         m = 0
         for i, c in enumerate(self._rows):
@@ -155,38 +153,83 @@ class QPController:
         trouble.
 
         The ladder when level 1 cannot be solved:
-          rung 0: solved as posed ("solved"); with a yielding box (the jerk limit), solved
-                  again without it when it makes level 1 infeasible (still "solved", and
-                  the Solution says ``jerk_relaxed``);
+          rung 0: solved as posed ("solved");
           rung 1: the inequality rows are softened, G q_dot - s <= h with s >= 0 and a
                   penalty ``slack_weight`` |s|^2, so the nearest-to-feasible command is used
                   ("softened");
-          rung 2: brake: q_dot = 0 clipped to the box (without a yielding box), the
-                  joint-limit barrier ("braked").
+          rung 2: brake: q_dot = 0 clipped to the box, the joint-limit barrier ("braked").
         A failed lower level keeps the levels above ("degraded"). Past ``time_limit`` no
         level starts: the cycle is late (:class:`Solution`).
+
+        A yielding box (the jerk limit) is a second pass: the levels are solved in the box of
+        the hard constraints first, and when that command is outside the yielding box
+        (shaped by its ``approach`` towards the command), again inside it, and if level 1
+        cannot be solved there, inside the bare yielding box. Level 1 unsolved in both: the
+        first pass's command is sent and the Solution says ``jerk_relaxed``. The
+        barriers and limits never give way to it; a cycle whose command changes little
+        (most cycles of a smooth reference) solves once.
         """
         start = self.clock()
         G, h, lb, ub = self.constraint_rows(state)
         n_levels = len(self.levels)
         yielding = self._n_hard < len(self._boxes)
-        lb_y, ub_y = self._yield
         if not _finite_rows(G, h, lb, ub):  # NaN or inf from a constraint: brake
-            if yielding:
-                lb, ub = self._hard
             brake = np.clip(np.zeros(self._nv), lb, ub)
             return Solution(np.where(np.isfinite(brake), brake, 0.0),
                             braked(n_levels), jerk_relaxed=yielding)
+        rows: list[tuple[NDArray[np.float64], NDArray[np.float64], int] | None] = (
+            [None] * n_levels)  # each level's rows, stacked once for both passes
+        qdot, status, late = self._cascade(state, G, h, lb, ub, start, rows)
+        relaxed = False
+        if yielding:
+            # the smooth pass: the same levels in the yielding box (the jerk limit), shaped so
+            # that each joint approaches the command just found without overshooting it; when
+            # level 1 cannot be solved there, the first pass's command stands (counted)
+            lb_y, ub_y = self._yield
+            if qdot is not None and status[0] == "solved":
+                lb_s, ub_s = lb_y.copy(), ub_y.copy()
+                for c in self._boxes[self._n_hard:]:
+                    c.approach(state, qdot, lb_s, ub_s)
+                lb_s, ub_s = _within(lb, ub, lb_s, ub_s)
+                if not _inside(qdot, self._no_eq, self._no_b, lb_s, ub_s, 0.0):
+                    # shaped, else the bare jerk box (a barrier may need all of it)
+                    for box in ((lb_s, ub_s), _within(lb, ub, lb_y, ub_y)):
+                        q2, s2, late2 = self._cascade(state, G, h, box[0], box[1], start, rows)
+                        if q2 is not None and s2[0] == "solved":
+                            qdot, status, late = q2, s2, late2
+                            lb, ub = box
+                            break
+            # the command leaves the jerk box: it gave way to the barriers or limits
+            relaxed = qdot is None or not _inside(qdot, self._no_eq, self._no_b, lb_y, ub_y,
+                                                  self.active_tol)
+        if qdot is None or "braked" in status:  # nothing to solve, or level 1 failed: brake
+            qdot = np.clip(np.zeros(self._nv), lb, ub)
+        active = _binding(qdot, G, h, self._row_end, self._lbs, self._ubs, lb, ub,
+                          self.active_tol)
+        names = tuple(self._names[i] for i in np.flatnonzero(active)) if active.any() else ()
+        unavoidable = (status[0] in ("softened", "braked") and state.world.moving
+                       and G.shape[0] > 0 and bool(_unreachable(G, h, lb, ub, self.active_tol)))
+        return Solution(qdot, tuple(status), names, late, unavoidable, relaxed)
+
+    def _cascade(self, state, G, h, lb, ub, start, rows
+                 ) -> tuple[NDArray[np.float64] | None, list[LevelStatus], bool]:
+        """Every level in turn within the rows G, h and the box lb, ub: (the command or
+        None, each level's status, whether the time limit cut it short). ``rows`` caches
+        each level's stacked rows for a second pass."""
         qdot = None
         upper: list[NDArray[np.float64]] = []
         status: list[LevelStatus] = []
         late = False
-        for level in self.levels:
+        for i, level in enumerate(self.levels):
             if self._past(start):
                 late = True  # no level starts past the limit
                 status.append("degraded" if qdot is not None else "braked")
                 break
-            A, b, _, kept = stack_level(level, state, feedforward=False)
+            stacked = rows[i]
+            if stacked is None:
+                A, b, _, kept = stack_level(level, state, feedforward=False)
+                stacked = rows[i] = (A, b, kept)
+            A, b, kept = stacked
             if A.shape[0] == 0:
                 status.append("skipped")
                 continue
@@ -204,10 +247,6 @@ class QPController:
                 H, g, finite = _normal_equations(A, b, self.eps)
                 x, level_ok = (self._solve_first(H, g, G, h, lb, ub) if finite
                                else (None, False))
-                if not level_ok and yielding:  # the jerk box gives way before any barrier
-                    lb, ub = self._hard
-                    if finite and not self._past(start):
-                        x, level_ok = self._solve_first(H, g, G, h, lb, ub)
                 if not level_ok and self._past(start):
                     late = True  # no time for the softened solve: the brake
                     status.append("braked")
@@ -224,20 +263,8 @@ class QPController:
             qdot = x
             if kept:
                 upper.append(A[:kept] if kept < A.shape[0] else A)
-        status += ["skipped"] * (n_levels - len(status))
-        if qdot is None or "braked" in status:  # nothing to solve, or level 1 failed: brake
-            if yielding and "braked" in status:
-                lb, ub = self._hard  # the brake the limits allow, not the smoothest one
-            qdot = np.clip(np.zeros(self._nv), lb, ub)
-        active = _binding(qdot, G, h, self._row_end, self._lbs, self._ubs, lb, ub,
-                          self.active_tol)
-        names = tuple(self._names[i] for i in np.flatnonzero(active)) if active.any() else ()
-        unavoidable = (status[0] in ("softened", "braked") and state.world.moving
-                       and G.shape[0] > 0 and bool(_unreachable(G, h, lb, ub, self.active_tol)))
-        # the command leaves the jerk box: it gave way to the barriers or limits
-        relaxed = yielding and not _inside(qdot, self._no_eq, self._no_b, lb_y, ub_y,
-                                           self.active_tol)
-        return Solution(qdot, tuple(status), names, late, unavoidable, relaxed)
+        status += ["skipped"] * (len(self.levels) - len(status))
+        return qdot, status, late
 
     def _past(self, start: float) -> bool:
         """Whether this cycle's solve, started at ``start`` [s], is past the time limit."""
