@@ -162,8 +162,8 @@ class QPController:
         level starts: the cycle is late (:class:`Solution`).
 
         A yielding box (the jerk limit) is a second pass: the levels are solved in the box of
-        the hard constraints first, and when that command is outside the yielding box
-        (shaped by its ``approach`` towards the command), again inside it, and if level 1
+        the hard constraints first, and when that command is outside the yielding box, again
+        inside it (shaped by its ``approach`` towards the command), and if level 1
         cannot be solved there, inside the bare yielding box. Level 1 unsolved in both: the
         first pass's command is sent and the Solution says ``jerk_relaxed``. The
         barriers and limits never give way to it; a cycle whose command changes little
@@ -182,23 +182,24 @@ class QPController:
         qdot, status, late = self._cascade(state, G, h, lb, ub, start, rows)
         relaxed = False
         if yielding:
-            # the smooth pass: the same levels in the yielding box (the jerk limit), shaped so
-            # that each joint approaches the command just found without overshooting it; when
-            # level 1 cannot be solved there, the first pass's command stands (counted)
+            # the smooth pass, when the command just found leaves the yielding box (the jerk
+            # limit): the same levels in that box, shaped so that each joint approaches the
+            # command without overshooting it; when level 1 cannot be solved there, the first
+            # pass's command stands (counted)
             lb_y, ub_y = self._yield
-            if qdot is not None and status[0] == "solved":
+            if (qdot is not None and status[0] == "solved"
+                    and not _inside(qdot, self._no_eq, self._no_b, lb_y, ub_y, self.active_tol)):
                 lb_s, ub_s = lb_y.copy(), ub_y.copy()
                 for c in self._boxes[self._n_hard:]:
                     c.approach(state, qdot, lb_s, ub_s)
                 lb_s, ub_s = _within(lb, ub, lb_s, ub_s)
-                if not _inside(qdot, self._no_eq, self._no_b, lb_s, ub_s, 0.0):
-                    # shaped, else the bare jerk box (a barrier may need all of it)
-                    for box in ((lb_s, ub_s), _within(lb, ub, lb_y, ub_y)):
-                        q2, s2, late2 = self._cascade(state, G, h, box[0], box[1], start, rows)
-                        if q2 is not None and s2[0] == "solved":
-                            qdot, status, late = q2, s2, late2
-                            lb, ub = box
-                            break
+                # shaped, else the bare jerk box (a barrier may need all of it)
+                for box in ((lb_s, ub_s), _within(lb, ub, lb_y, ub_y)):
+                    q2, s2, late2 = self._cascade(state, G, h, box[0], box[1], start, rows)
+                    if q2 is not None and s2[0] == "solved":
+                        qdot, status, late = q2, s2, late2
+                        lb, ub = box
+                        break
             # the command leaves the jerk box: it gave way to the barriers or limits
             relaxed = qdot is None or not _inside(qdot, self._no_eq, self._no_b, lb_y, ub_y,
                                                   self.active_tol)
