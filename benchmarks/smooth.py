@@ -59,8 +59,8 @@ def main() -> None:
     out = args.out.resolve()
     lines = ["Written by `python -m benchmarks.smooth`: the plain loop's step time, "
              f"{args.reps} interleaved repetitions of each run, medians over all cycles.", "",
-             "| scene | stack | median [µs] | p99 [µs] | ratio of medians | extra passes of the stack "
-             "(of each run's) |", "|---|---|---|---|---|---|"]
+             "| scene | stack | median [µs] | p99 [µs] | ratio of medians "
+             "| extra passes of the stack (of each run's) |", "|---|---|---|---|---|---|"]
     for name in SCENES:
         sc = taskqp.load_scenario(name)
         times: dict[str, list[np.ndarray]] = {s: [] for s in STACKS}

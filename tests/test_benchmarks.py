@@ -44,3 +44,18 @@ def test_against_runs_another_commit_beside_this_tree(tmp_path):
     listed = subprocess.run(["git", "worktree", "list"], cwd=ROOT, capture_output=True,
                             text=True, check=True).stdout
     assert str(tmp_path) not in listed and "/rev" not in listed  # the worktree is gone
+
+
+def test_smooth_benchmark_writes_its_table(tmp_path):
+    """benchmarks.smooth: qp and qp_smooth side by side, with the second passes counted."""
+    out = tmp_path / "smooth.md"
+    r = subprocess.run([sys.executable, "-m", "benchmarks.smooth", "--reps", "1", "--out",
+                        str(out)], cwd=ROOT, capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stderr[-2000:]
+    rows = [line.split("|")[1:-1] for line in out.read_text().splitlines()
+            if line.startswith("| paper") or line.startswith("| moving")]
+    assert [(c[0].strip(), c[1].strip()) for c in rows] == [
+        ("paper_iiwa14", "qp"), ("paper_iiwa14", "qp_smooth"), ("moving_sphere", "qp"),
+        ("moving_sphere", "qp_smooth")]
+    extra = {(c[0].strip(), c[1].strip()): int(c[5].split()[0]) for c in rows}
+    assert extra[("paper_iiwa14", "qp")] == 0 and extra[("paper_iiwa14", "qp_smooth")] > 0

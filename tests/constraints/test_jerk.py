@@ -90,6 +90,15 @@ def test_without_anticipation_the_limits_are_met_too_late():
     assert _drive(*args, anticipate=False)[0] > 0
 
 
+def test_the_anticipation_keeps_half_the_jerk_for_a_curving_bound():
+    """A position limit 59 mrad away at a low jerk limit: counting on all of j_max (share 1)
+    meets the barrier's bound, which curves as the joint accelerates, too late; share 0.5
+    does not."""
+    args = (1e-3, 2747.34, 49.0, 1.938, 10.927, 0.0592, 1.0)
+    assert _drive(*args, share=1.0)[0] > 0
+    assert _drive(*args, share=0.5)[0] == 0
+
+
 class _Row(Constraint):
     """q_dot_0 <= -speed: a constraint that asks for a jump the jerk limit cannot give."""
 

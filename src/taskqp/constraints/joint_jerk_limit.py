@@ -49,7 +49,8 @@ class JointJerkLimits(Constraint):
     position barrier's, rate (q_upper - q)) curves as the joint accelerates, and the rest of
     j_max follows that curvature (tests/constraints/test_jerk.py drives one joint at full
     effort into every limit: with share 0.5 no approach needs more than j_max when the
-    position barrier's gain times the speed limit is below 0.8 a_max; with share 1 some do).
+    position barrier's gain times the speed limit is below 0.8 a_max; with share 1, one it
+    keeps does).
 
     Attributes:
         j_max: one limit for every joint, or one per joint [rad/s^3].
