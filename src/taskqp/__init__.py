@@ -37,6 +37,7 @@ from .errors import (
     SolverNotFound,
     TaskqpError,
 )
+from .estimate import TwistEstimator
 from .geometry import Hyperquadric
 from .guard import OutputGuard
 from .motion import ConstantVelocity, Motion, constant_velocity
@@ -106,6 +107,7 @@ __all__ = [
     "Stack",
     "StepResult",
     "TaskqpError",
+    "TwistEstimator",
     "World",
     "constant_velocity",
     "constraints",
