@@ -94,3 +94,50 @@ def test_the_camera_frames_the_whole_scene():
         v, w = p - position, target - position
         cos = v @ w / np.linalg.norm(v) / np.linalg.norm(w)
         assert cos > np.cos(np.radians(30))
+
+
+def test_the_pandas_visual_meshes_move_with_its_links(tmp_path):
+    """Where the URDF has visual meshes (the Panda's), the recording holds each one (static,
+    in its joint's frame) and its pose at every arm sample. Judged independently: the mesh's
+    recorded vertices placed by the recorded pose equal the URDF's visual geometry placed by
+    Pinocchio's own geometry placements (pin.updateGeometryPlacements) at that sample."""
+    import pinocchio as pin
+
+    from taskqp.robot import _geometry_model
+
+    sc = taskqp.load_scenario("panda_self_collision", duration=0.2)
+    res = taskqp.simulate(sc, taskqp.load_stack("qp", sc), compute_metrics=False)
+    reader = rc.RrdReader(str(record(res, tmp_path / "run.rrd")))
+    meshes: dict[str, np.ndarray] = {}
+    poses: dict[str, list] = defaultdict(list)
+    for ch in reader.stream():
+        if not ch.entity_path.startswith("/world/visual/"):
+            continue
+        name = ch.entity_path.rsplit("/", 1)[1]
+        b = ch.to_record_batch()
+        if ch.is_static:
+            meshes[name] = np.asarray(b.column("Mesh3D:vertex_positions").to_pylist()[0])
+        else:
+            for s, t, R in zip(b.column("step").to_pylist(),
+                               b.column("Transform3D:translation").to_pylist(),
+                               b.column("Transform3D:mat3x3").to_pylist(), strict=True):
+                poses[name].append((s, np.asarray(t).ravel(), np.asarray(R).reshape(3, 3)))
+    robot = sc.robot
+    model, geom = _geometry_model(robot.urdf_path, pin.GeometryType.VISUAL, robot.locked)
+    assert len(meshes) == len(geom.geometryObjects) == 11
+    assert set(poses) == set(meshes) - {"panda_link0_0"}  # the base never moves
+    gdata, data = geom.createData(), model.createData()
+    checked = 0
+    for name, samples in poses.items():
+        go = geom.geometryObjects[geom.getGeometryId(name)]
+        local = np.asarray(go.geometry.vertices())[::50]
+        for step, t, R in samples[:: max(1, len(samples) // 3)]:
+            pin.forwardKinematics(model, data, res.q[int(step)])
+            pin.updateGeometryPlacements(model, data, geom, gdata)
+            M = gdata.oMg[geom.getGeometryId(name)]
+            want = local @ np.asarray(M.rotation).T + np.asarray(M.translation)
+            # the recorder's mat3x3 is column-major (Rerun's convention)
+            got = meshes[name][::50] @ R + t
+            assert np.allclose(got, want, atol=1e-5), name
+            checked += 1
+    assert checked >= 10

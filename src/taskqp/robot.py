@@ -61,6 +61,25 @@ class LinkMesh:
 
 
 @dataclass(frozen=True)
+class VisualMesh:
+    """One visual mesh of the URDF, in its joint's frame (for the recording).
+
+    Attributes:
+        name: the geometry object's name.
+        joint: Pinocchio joint index it moves with.
+        vertices: (N, 3) [m] in that joint's frame (its placement and scale applied).
+        triangles: (M, 3) vertex indices.
+        color: (4,) RGBA in [0, 1] (the URDF's material, else grey).
+    """
+
+    name: str
+    joint: int
+    vertices: NDArray[np.float64]
+    triangles: NDArray[np.int64]
+    color: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
 class Capsule:
     """A link as a capsule: segment a -> b fixed in the frame of ``joint``, with a radius.
 
@@ -157,6 +176,7 @@ class RobotModel:
         meshes_inside: every mesh lies inside its joint's capsules (they were fitted to it).
         srdf: the SRDF whose disabled pairs self-collision leaves out, or None
             (:mod:`taskqp.self_pairs`); :attr:`self_pairs` the pairs it checks.
+        locked: the joints held at their neutral value when the URDF was loaded.
     """
 
     def __init__(
@@ -170,9 +190,12 @@ class RobotModel:
         meshes: Sequence[LinkMesh] = (),
         meshes_inside: bool = False,
         srdf: Path | None = None,
+        locked: Sequence[str] = (),
     ) -> None:
         self.name = name
         self.srdf = srdf
+        self.locked = tuple(locked)
+        self._visuals: list[VisualMesh] | None = None
         self._self_pairs: SelfPairs | None = None
         self.geometry = geometry
         self.meshes = list(meshes)
@@ -236,6 +259,16 @@ class RobotModel:
             self._self_pairs = select_self_pairs(self.model, self.capsules, self.srdf)
         return self._self_pairs
 
+    def visual_meshes(self) -> list[VisualMesh]:
+        """The URDF's visual meshes (for pictures, not for the controller): made on first
+        call (a second or two for the Panda's), empty where the URDF has none or its mesh
+        files cannot be found."""
+        if self._visuals is None:
+            built = (None if self.urdf_path is None else
+                     _geometry_model(self.urdf_path, pin.GeometryType.VISUAL, self.locked))
+            self._visuals = [] if built is None else _visuals(*built)
+        return self._visuals
+
     @property
     def radii(self) -> NDArray[np.float64]:
         return np.array([c.radius for c in self.capsules])
@@ -253,7 +286,7 @@ class RobotModel:
                 for c, ri in zip(self.capsules, r, strict=True)]
         return RobotModel(self.name, self.model, caps, self.ee_frame, self.urdf_path,
                           f"{self.geometry}, radius set to {radius}", self.meshes, False,
-                          self.srdf)
+                          self.srdf, self.locked)
 
     def ee_position(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """End-effector position (3,) [m] at q (nq,)."""
@@ -351,7 +384,8 @@ def load_robot(
         if not srdf_path.is_file():
             raise ConfigError("srdf", str(srdf), "an existing SRDF file")
     robot = RobotModel(name, model, caps, ee, path, source, meshes,
-                       meshes_inside="collision meshes (fitted)" in source, srdf=srdf_path)
+                       meshes_inside="collision meshes (fitted)" in source, srdf=srdf_path,
+                       locked=lock)
     if link_radius is not None:
         robot = robot.with_link_radius(link_radius)
     return robot
@@ -403,6 +437,25 @@ def _link_capsules(path: Path, lock: tuple[str, ...], model: pin.Model, ee: str
             caps, source = _capsules_from_joints(model, ee, 0.05), "joint origins (a guess)"
         got = _CAPSULES[key] = (caps, source, meshes)
     return list(got[0]), got[1], list(got[2])
+
+
+def _visuals(model: pin.Model, geom: pin.GeometryModel) -> list[VisualMesh]:
+    """The triangle meshes of a visual geometry model, in their joints' frames."""
+    out = []
+    for go in geom.geometryObjects:
+        shape = go.geometry
+        n = int(getattr(shape, "num_tris", 0) or 0)
+        local = _vertices(shape) if n else None
+        if local is None:
+            continue
+        tris = np.array([[t[0], t[1], t[2]] for t in map(shape.tri_indices, range(n))],
+                        dtype=np.int64)
+        M = go.placement
+        v = (local * np.asarray(go.meshScale, dtype=float)) @ np.asarray(M.rotation).T + \
+            np.asarray(M.translation)
+        out.append(VisualMesh(go.name, int(go.parentJoint), v, tris,
+                              np.asarray(go.meshColor, dtype=float)))
+    return out
 
 
 def _meshes(geom: pin.GeometryModel) -> list[LinkMesh]:

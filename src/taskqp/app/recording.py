@@ -4,6 +4,8 @@ Entities (all under two roots, with a default blueprint stored in the file):
 
 * ``world/obstacles`` (static ellipsoids), ``world/reference`` (static desired path),
   ``world/arm`` (link capsules), ``world/ee`` and ``world/ee_desired`` (points),
+  ``world/visual/<mesh>`` (the URDF's visual meshes where it has them, e.g. the Panda's,
+  moved with their joints; the capsules are then drawn as wireframes around them),
   ``world/ee_path`` (the actual path so far), ``world/repulsion`` (the repulsive adjustment as
   an arrow at the end effector), ``world/ee_frame`` (the end-effector frame's axes, x y z in
   red, green, blue), ``world/self_pairs`` (a segment between the closest points of every
@@ -40,6 +42,7 @@ from numpy.typing import NDArray
 from ..geometry.capsule_pairs import evaluate as self_pair_distances
 
 if TYPE_CHECKING:
+    from ..robot import VisualMesh
     from .result import Result
 
 ARM_EVERY = 10  # log the 3D arm every 10 cycles (100 Hz at dt = 1 ms)
@@ -115,11 +118,13 @@ class Recorder:
         self._live_stream: rr.RecordingStream | None = None
         self._started = False
         self._self: tuple[float, float] | None = None  # the stack's SelfCollision zone, margin
+        self._visuals: list[VisualMesh] = []  # the robot's visual meshes (its URDF's)
 
     def _start(self, res: Result, stop: int) -> None:
         sc = res.scenario
         names = [o.name for o in sc.obstacles]
         self._self = _self_collision(res)
+        self._visuals = sc.robot.visual_meshes()
         bp = blueprint(framing(_scene_points(res, stop)))
         if self.path is not None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -168,6 +173,15 @@ class Recorder:
             ("plots/guard", rr.SeriesPoints(names=["guard correction"])),
             ("plots/self_clearance", rr.SeriesLines(names=["least clearance", "margin"])),
         ]
+        visuals = self._visuals
+        for m in visuals:  # the URDF's visual meshes, in their joints' frames
+            items.append((f"world/visual/{m.name}", rr.Mesh3D(
+                vertex_positions=m.vertices, triangle_indices=m.triangles,
+                vertex_normals=_vertex_normals(m.vertices, m.triangles),
+                albedo_factor=np.round(255 * np.clip(m.color, 0, 1)).astype(np.uint8))))
+        if visuals:  # the controller's capsules around them, as wireframes
+            items.append(("world/arm", rr.Capsules3D.from_fields(
+                fill_mode="MajorWireframe", colors=[(60, 120, 220, 255)])))
         for rec in self._streams:
             for entity, archetype in items:
                 rec.log(entity, archetype, static=True)
@@ -262,11 +276,20 @@ class Recorder:
         model, data = robot.model, robot.data
         fid = robot.frame_id(robot.ee_frame)
         origins, vectors = [], []
-        for q in res.q[ka]:
+        moving = [m for m in self._visuals if m.joint > 0]  # (those on the base stay put)
+        joints = sorted({m.joint for m in moving})
+        place = {j: (np.empty((len(ka), 3)), np.empty((len(ka), 3, 3))) for j in joints}
+        for n, q in enumerate(res.q[ka]):
             pin.framesForwardKinematics(model, data, q)
             M = data.oMf[fid]
             origins.append(np.repeat(M.translation[None], 3, axis=0))
             vectors.append(EE_AXIS * np.asarray(M.rotation).T)  # rows: the x, y, z axes
+            for j in joints:
+                place[j][0][n] = data.oMi[j].translation
+                place[j][1][n] = data.oMi[j].rotation
+        for m in moving:
+            self._send(f"world/visual/{m.name}", indexes=idx, columns=rr.Transform3D.columns(
+                translation=place[m.joint][0], mat3x3=place[m.joint][1]))
         self._send("world/ee_frame", indexes=idx, columns=rr.Arrows3D.columns(
             origins=np.concatenate(origins), vectors=np.concatenate(vectors),
             colors=np.tile(AXIS_COLORS, (len(ka), 1))).partition([3] * len(ka)))
@@ -305,6 +328,17 @@ class Recorder:
                     raise
                 self._warn(exc)
         self._streams = []
+
+
+def _vertex_normals(v: NDArray[np.float64], tris: NDArray[np.int64]) -> NDArray[np.float32]:
+    """(N, 3) unit normals of a triangle mesh's vertices (its faces' normals, area-weighted,
+    summed at each vertex), for the viewer's shading."""
+    face = np.cross(v[tris[:, 1]] - v[tris[:, 0]], v[tris[:, 2]] - v[tris[:, 0]])
+    out = np.zeros_like(v)
+    for k in range(3):
+        np.add.at(out, tris[:, k], face)
+    norm = np.linalg.norm(out, axis=1, keepdims=True)
+    return (out / np.where(norm > 0, norm, 1.0)).astype(np.float32)
 
 
 def _self_collision(res: Result) -> tuple[float, float] | None:
