@@ -76,3 +76,25 @@ def test_a_slow_throw_is_avoided_without_unavoidable_cycles():
     res = simulate(slow, load_stack("qp", slow))
     assert res.metrics["unavoidable_cycles"] == 0
     assert not res.metrics["collided"]
+
+
+def test_a_ball_into_the_base_that_no_joint_moves_is_unavoidable_not_a_silent_collision():
+    """A ball driven at the iiwa14's first link, a column on joint 1's axis that no joint can
+    move out of the way: every point of it the ball reaches is still. The barrier's row there
+    is zero, and its bound cannot be met (the ball closes in faster than the barrier
+    allows), so the cycle is infeasible and counted as unavoidable. Until this row was kept,
+    this run collided 42 mm deep with no infeasible cycle at all, so the collision was
+    "avoidable" (as sweep scene 18 of `taskqp sweep --scenes 100 --robots iiwa14 panda
+    --duration 1.5 --moving 0.3 --fold 0.5 --pose 0.5`, 72 mm)."""
+    sc = taskqp.Scenario(
+        name="ball_into_base", robot=taskqp.load_robot("iiwa14", link_radius=0.03),
+        q0=[-0.1639, 0.7263, 1.2648, 2.0117, -0.8201, -2.0944, -1.4991],
+        reference=taskqp.Circle(center=(0.2, 0.3, 0.6), radius=0.1, period=3.0),
+        obstacles=[taskqp.sphere("ball", (-0.35, -0.2, 0.15), 0.04)],
+        motions={"ball": taskqp.constant_velocity((-0.35, -0.2, 0.15), (0.3, 0.2, 0.0))},
+        dt=0.001, duration=1.5)
+    m = simulate(sc, load_stack("qp", sc)).metrics
+    assert m["collided"] and not m["collided_avoidable"]
+    assert m["unavoidable_cycles"] > 0
+    assert m["unavoidable_cycles"] == m["infeasible_cycles"]
+    assert m["joint_limits"]["max_velocity_ratio"] <= 1.0 + 1e-9

@@ -197,8 +197,9 @@ def test_barriers_and_rows(seed, L, n_obs, max_pairs, nv, kind):
     S = rng.uniform(-0.5, 6.0, (L, n_obs))
     lam, grad = rng.random((L, n_obs)), rng.normal(size=(L, n_obs, 3))
     J_a, J_b = rng.normal(size=(L, 3, nv)), rng.normal(size=(L, 3, nv))
-    J_a[0] = J_b[0] = 0.0  # a link no joint moves: its rows are dropped
+    J_a[0] = J_b[0] = 0.0  # a link no joint moves: no row, unless approached too fast
     rates = rng.normal(size=(L, n_obs))
+    rates[0] = -rng.uniform(0.0, 200.0, n_obs) * (rng.random(n_obs) < 0.5)
     bound = rng.uniform(0.0, 0.5, (L, n_obs))
     S_last, dq, elapsed, lb, ub, prev = _last(rng, L, n_obs, nv, kind)
     step = (S, S_last, rates, dq, elapsed, lb, ub, 0.01)

@@ -239,12 +239,18 @@ def barriers(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound, S_last
     t = lam[li, oi][:, None, None]
     Jp = (1 - t) * J_a[li] + t * J_b[li]  # (k, 3, nv)
     J = np.einsum("kc,kcn->kn", grad[li, oi], Jp)
-    keep = np.sum(J * J, axis=1) > 1e-24
+    movable = np.sum(J * J, axis=1) > 1e-24
     h = S[li, oi] - bound[li, oi]
+    r = rates[li, oi]
+    # an immovable point approached faster than the barrier allows keeps a zero row
+    stuck = ~movable & (r < 0) & (rate * h + r < 0)
+    keep = movable | stuck
     miss = np.array([missed(J[m], li[m], oi[m], S, S_last, rates, dq, elapsed, lb, ub, dt)
                      for m in range(len(li))])
     cut = np.array([braking(J[m], h[m], lb, ub, prev, share, rate, dt) for m in range(len(h))])
-    return h[keep], J[keep], (rates[li, oi] - miss - cut)[keep]
+    h_t = np.where(movable, r - miss - cut, r)
+    J = np.where(movable[:, None], J, 0.0)
+    return h[keep], J[keep], h_t[keep]
 
 
 def rows(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound, S_last, dq, elapsed,

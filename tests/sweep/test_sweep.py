@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from taskqp.app.sweep import run_scene, summarize
-from taskqp.app.sweep.scenes import SceneSpec, make_scene
+from taskqp.app.sweep.scenes import InvalidScene, SceneSpec, make_scene
 
 ROOT = Path(__file__).resolve().parents[2]
 CI_SCENES = 50
@@ -50,6 +50,47 @@ def test_moving_obstacles_come_from_their_own_stream():
     assert all("moving" in d for d in drawn["obstacles"])
 
 
+def test_folding_and_tool_holding_scenes_come_from_a_third_stream():
+    """--fold and --pose draw from a third stream: a scene drawn to do neither is the one a
+    sweep without them draws; a folding scene's line ends within 10 cm of one of the arm's
+    own links nearer the base, and outside them (the surface distance at q0, by the closed
+    form of a capsule); a holding scene's stack has the OrientationTask at level 1."""
+    from taskqp.app.sweep import scene_stack
+    from taskqp.reference import Line
+    from taskqp.tasks import OrientationTask
+
+    seen = {"fold": 0, "plain": 0, "pose": 0}
+    for index in range(12):
+        spec = SceneSpec(0, index, "panda", fold=0.5, pose=0.5)
+        try:
+            sc, drawn = make_scene(spec)
+        except InvalidScene:
+            continue
+        if drawn["reference"] == "fold":
+            seen["fold"] += 1
+            assert isinstance(sc.reference, Line)
+            a, b = sc.robot.segments(sc.q0)
+            half = max(1, len(a) // 2)
+            goal = sc.reference.goal
+            lam = np.clip(np.einsum("ij,ij->i", goal - a[:half], b[:half] - a[:half])
+                          / np.maximum(np.einsum("ij,ij->i", b[:half] - a[:half],
+                                                 b[:half] - a[:half]), 1e-18), 0, 1)
+            gaps = np.linalg.norm(goal - (a[:half] + lam[:, None] * (b[:half] - a[:half])),
+                                  axis=1) - sc.robot.radii[:half]
+            assert 0.0 < gaps.min() <= 0.1 + 1e-9
+        elif not drawn["pose"]:
+            seen["plain"] += 1
+            plain, _ = make_scene(SceneSpec(0, index, "panda"))
+            np.testing.assert_array_equal(plain.q0, sc.q0)
+            for o1, o2 in zip(plain.obstacles, sc.obstacles, strict=True):
+                np.testing.assert_array_equal(o1.center, o2.center)
+        if drawn["pose"]:
+            seen["pose"] += 1
+            st = scene_stack(spec, sc, drawn)
+            assert any(isinstance(t, OrientationTask) for t in st.levels[0])
+    assert min(seen.values()) >= 1, seen
+
+
 def test_a_moving_scene_reports_its_unavoidable_cycles():
     row = run_scene(SceneSpec(0, 3, "xarm7", duration=1.5, moving=0.5))
     assert row["status"] == "ok" and row["moving_obstacles"] >= 1
@@ -83,7 +124,8 @@ def test_an_exception_in_the_loop_is_a_crash_row_not_a_lost_sweep(tmp_path):
 def ci_sweep(tmp_path_factory):
     out = tmp_path_factory.mktemp("sweep")
     r = subprocess.run([sys.executable, "-m", "taskqp.app.cli", "sweep", "--scenes", str(CI_SCENES),
-                        "--duration", "1.0", "--out", str(out)], capture_output=True,
+                        "--duration", "1.0", "--fold", "0.3", "--pose", "0.3",
+                        "--out", str(out)], capture_output=True,
                        text=True, cwd=ROOT, timeout=3000)
     assert r.returncode == 0, r.stderr
     return out, r
@@ -114,6 +156,10 @@ def test_default_qp_never_collides_exceeds_a_limit_or_crashes(ci_sweep):
     assert not [x["index"] for x in ran if x["collided"]]
     assert not [x["index"] for x in ran if x["collided_meshes"]]
     assert not [x["index"] for x in ran if x["limit_excess"]]
+    # a third of the scenes fold the arm into itself, a third hold the tool's orientation
+    assert not [x["index"] for x in ran if x["self_collided"]]
+    assert sum(x["reference"] == "fold" for x in ran) >= 5
+    assert sum(bool(x["pose"]) for x in ran) >= 5
     for x in ran:  # the acceleration limit the stack promises, and the speed limits
         assert x["max_acceleration"] <= x["acceleration_limit"] * (1 + 1e-6)
         assert x["velocity_ratio"] <= 1 + 1e-6

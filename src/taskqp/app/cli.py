@@ -44,16 +44,18 @@ def _positive(name: str, unit: str = "seconds"):
     return parse
 
 
-def _share(text: str) -> float:
-    """A share in [0, 1] (``--moving``)."""
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--moving = {text!r}: expected a share from 0 to 1"
-                                         ) from None
-    if not 0.0 <= v <= 1.0:
-        raise argparse.ArgumentTypeError(f"--moving = {text!r}: expected a share from 0 to 1")
-    return v
+def _share(option: str):
+    """A parser of a share in [0, 1] for ``option`` (``--moving``, ``--fold``, ``--pose``)."""
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            v = math.nan
+        if not 0.0 <= v <= 1.0:
+            raise argparse.ArgumentTypeError(f"{option} = {text!r}: expected a share from 0 "
+                                             "to 1")
+        return v
+    return parse
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -100,9 +102,15 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--dt", type=_positive("--dt"), default=0.01, help="control period [s]")
     sw.add_argument("--duration", type=_positive("--duration"),
                     help="run length [s] (default: one turn of each scene's circle)")
-    sw.add_argument("--moving", type=_share, default=0.0,
+    sw.add_argument("--moving", type=_share("--moving"), default=0.0,
                     help="share of obstacles that move, 0 to 1 (default 0): constant "
                          "velocities up to 0.5 m/s, half aimed at the arm")
+    sw.add_argument("--fold", type=_share("--fold"), default=0.0,
+                    help="share of scenes whose reference folds the arm into itself "
+                         "(a line to a point beside one of its own links), 0 to 1")
+    sw.add_argument("--pose", type=_share("--pose"), default=0.0,
+                    help="share of scenes whose stack also holds the tool's orientation, "
+                         "0 to 1")
     sw.add_argument("--jobs", type=int, help="worker processes (default: one per core)")
     sw.add_argument("--scene", type=int, metavar="INDEX",
                     help="rerun one scene alone and write its recording too")
@@ -351,15 +359,17 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.scene is not None:
         return _one_scene(SceneSpec(args.seed, args.scene, args.robots[args.scene
                                     % len(args.robots)], args.tasks, args.dt, args.duration,
-                                    args.solver, args.moving), out)
+                                    args.solver, args.moving, args.fold, args.pose), out)
     command = " ".join(["taskqp sweep", f"--scenes {args.scenes}", f"--seed {args.seed}",
                         "--robots " + " ".join(args.robots), f"--tasks {args.tasks}",
                         f"--dt {args.dt:g}"] + ([f"--duration {args.duration:g}"]
                                                 if args.duration else [])
                        + ([f"--solver {args.solver}"] if args.solver else [])
-                       + ([f"--moving {args.moving:g}"] if args.moving else []))
+                       + ([f"--moving {args.moving:g}"] if args.moving else [])
+                       + ([f"--fold {args.fold:g}"] if args.fold else [])
+                       + ([f"--pose {args.pose:g}"] if args.pose else []))
     sp = specs(args.scenes, args.seed, args.robots, args.tasks, args.dt, args.duration,
-               args.solver, args.moving)
+               args.solver, args.moving, args.fold, args.pose)
     print(f"taskqp: {args.scenes} scenes, {args.tasks} on {', '.join(args.robots)}",
           file=sys.stderr)
     def _term(signum: int, _frame: object) -> None:
@@ -381,16 +391,16 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 def _one_scene(spec, out: Path) -> int:
     """``--scene K``: the scene of a sweep alone, with metrics.json and a recording."""
-    from .config import load_stack
     from .recording import record
     from .simulate import simulate
+    from .sweep import scene_stack
     from .sweep.scenes import InvalidScene, make_scene
 
     try:
         sc, drawn = make_scene(spec)
     except InvalidScene as exc:
         raise ConfigError(f"scene {spec.index}", spec.robot, f"a valid scene ({exc})") from None
-    st = load_stack(spec.tasks, sc, solver=spec.solver)
+    st = scene_stack(spec, sc, drawn)
     names = [str(n) for n in drawn["obstacles"]]
     print(f"taskqp: scene {spec.index} ({spec.robot}): {', '.join(names)}",
           file=sys.stderr)

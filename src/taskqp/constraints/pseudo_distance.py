@@ -372,13 +372,21 @@ def _barriers(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound, S_las
         li, oi = i // n_obs, i % n_obs
         # dS/dq = grad^T J_p, J_p the closest point's Jacobian, lambda* fixed (envelope)
         norm2 = _link_row(grad[li, oi], J_a, J_b, li, lam[li, oi], J[m])
-        # a link no joint moves (a robot's base) cannot change its S: its row would only
-        # make the QP infeasible
+        h[m] = S[li, oi] - bound[li, oi]  # eq. 11: h = S - d^2
         if norm2 > 1e-24:
-            h[m] = S[li, oi] - bound[li, oi]  # eq. 11: h = S - d^2
             h_t[m] = (rates[li, oi]
                       - _missed(J[m], li, oi, S, S_last, rates, dq, elapsed, lb, ub, dt)
                       - _braking(J[m], h[m], lb, ub, prev, share, rate, dt))
+            m += 1
+        elif rates[li, oi] < 0.0 and rate * h[m] + rates[li, oi] < 0.0:
+            # a point no joint moves (a robot's base, a shoulder on two joint axes) that an
+            # obstacle approaches faster than the barrier allows: no command keeps it. Its
+            # zero row makes level 1 infeasible, and the cycle is counted as unavoidable
+            # (docs/moving-obstacles.md); a still or receding one has no row (it would only
+            # make the QP infeasible for nothing)
+            for n in range(nv):
+                J[m, n] = 0.0
+            h_t[m] = rates[li, oi]
             m += 1
     return h[:m], J[:m], h_t[:m]
 

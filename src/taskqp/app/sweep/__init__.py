@@ -23,7 +23,7 @@ from ..metrics import BUDGET
 from ..pool import default_jobs, run_all
 from .scenes import InvalidScene, SceneSpec, make_scene
 
-__all__ = ["SceneSpec", "Sweep", "run_scene", "specs", "summarize", "sweep"]
+__all__ = ["SceneSpec", "Sweep", "run_scene", "scene_stack", "specs", "summarize", "sweep"]
 
 VELOCITY_TOL = 1e-6  # relative: |q_dot| <= v_max (1 + tol)
 #: [m] collision grid of the sweep's metrics (a single run uses 1e-4): between two evaluated
@@ -36,17 +36,35 @@ MARGIN_DEFICIT = 1e-5  # [m] what the discrete-time barrier may lose of its marg
 
 
 def specs(n: int, seed: int, robots: Sequence[str], tasks: str = "qp", dt: float = 0.01,
-          duration: float | None = None, solver: str | None = None, moving: float = 0.0
-          ) -> list[SceneSpec]:
-    """n scenes, the robots taken in turn; a share ``moving`` of the obstacles moves."""
-    return [SceneSpec(seed, i, robots[i % len(robots)], tasks, dt, duration, solver, moving)
-            for i in range(n)]
+          duration: float | None = None, solver: str | None = None, moving: float = 0.0,
+          fold: float = 0.0, pose: float = 0.0) -> list[SceneSpec]:
+    """n scenes, the robots taken in turn; a share ``moving`` of the obstacles moves, a share
+    ``fold`` of the scenes folds the arm into itself, a share ``pose`` holds the tool's
+    orientation (:class:`SceneSpec`)."""
+    return [SceneSpec(seed, i, robots[i % len(robots)], tasks, dt, duration, solver, moving,
+                      fold, pose) for i in range(n)]
+
+
+def scene_stack(spec: SceneSpec, sc: Any, drawn: dict[str, Any]) -> Any:
+    """The stack a scene runs: ``spec.tasks`` (with ``spec.solver``), and where the scene
+    was drawn to hold the tool (``drawn["pose"]``) an OrientationTask added to its level 1,
+    as tasks/qp_pose.py adds it to the default stack."""
+    import dataclasses
+
+    from ...tasks import OrientationTask
+    from ..config import load_stack
+
+    stack = load_stack(spec.tasks, sc, solver=spec.solver)
+    if not drawn.get("pose"):
+        return stack
+    hold = OrientationTask(target="initial", gain=10.0)
+    return dataclasses.replace(stack, name=f"{stack.name}+pose",
+                               levels=[[*stack.levels[0], hold], *stack.levels[1:]])
 
 
 def run_scene(spec: SceneSpec) -> dict[str, Any]:
     """One scene: its row of the sweep table."""
     from ...errors import TaskqpError
-    from ..config import load_stack
     from ..metrics import compute_metrics
     from ..simulate import simulate
 
@@ -59,7 +77,7 @@ def run_scene(spec: SceneSpec) -> dict[str, Any]:
         return row | {"status": "invalid", "reason": str(exc)}
     row |= drawn
     try:
-        st = load_stack(spec.tasks, sc, solver=spec.solver)
+        st = scene_stack(spec, sc, drawn)
         with np.errstate(all="ignore"):
             res = simulate(sc, st, compute_metrics=False)
             res.metrics = compute_metrics(res, RESOLUTION)
@@ -80,6 +98,7 @@ def run_scene(spec: SceneSpec) -> dict[str, Any]:
         "self_collided": bool(m["self_collided"]),
         "self_min_clearance": m["self_collision"]["min_clearance"],
         "moving_obstacles": len(sc.motions),
+        "orientation_drift": m["ee_orientation_drift"],
         "unavoidable_cycles": m["unavoidable_cycles"],
         "collided_meshes": m.get("collided_meshes"),  # None: no collision meshes
         "min_clearance": min((o["min_clearance"] for o in m["obstacles"]), default=math.inf),
@@ -167,6 +186,12 @@ def summarize(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
             "collisions_avoidable": sum(r.get("collided_avoidable", r["collided"]) for r in ok),
             "self_collisions": sum(bool(r.get("self_collided")) for r in ok),
             "scenes_moving": sum(r.get("moving_obstacles", 0) > 0 for r in ok),
+            "scenes_fold": sum(r.get("reference") == "fold" for r in ok),
+            "self_collisions_fold": sum(bool(r.get("self_collided")) for r in ok
+                                        if r.get("reference") == "fold"),
+            "scenes_pose": sum(bool(r.get("pose")) for r in ok),
+            "orientation_drift_max_pose": max((r["orientation_drift"] for r in ok
+                                               if r.get("pose")), default=float("nan")),
             "unavoidable_cycles": sum(r.get("unavoidable_cycles", 0) for r in ok),
             "scenes_with_unavoidable_cycles": sum(r.get("unavoidable_cycles", 0) > 0
                                                   for r in ok),
@@ -197,9 +222,10 @@ def render(summary: Sequence[dict[str, Any]], rows: Sequence[dict[str, Any]],
            command: str) -> str:
     """The sweep's markdown: the summary table, then every scene that was not a success."""
     head = ["robot", "stack", "scenes", "invalid at start", "run", "with moving obstacles",
-            "success",
+            "folding / holding the tool", "success",
             "collisions: capsules / meshes (scenes judged on meshes)",
-            "of them in avoidable cycles", "self-collisions",
+            "of them in avoidable cycles", "self-collisions (in folding scenes)",
+            "tool turned, holding scenes: max [deg]",
             f"near misses (< {1e3 * RESOLUTION / 2:g} mm)", "margin missed", "limit excess",
             "crashes",
             "infeasible cycles (scenes)", "of them unavoidable (scenes)", "infeasible at start",
@@ -211,10 +237,13 @@ def render(summary: Sequence[dict[str, Any]], rows: Sequence[dict[str, Any]],
     for s in summary:
         lines.append("| " + " | ".join([
             s["robot"], s["tasks"], str(s["scenes"]), str(s["invalid_at_start"]), str(s["run"]),
-            str(s["scenes_moving"]),
+            str(s["scenes_moving"]), f"{s['scenes_fold']} / {s['scenes_pose']}",
             f"{100 * s['success_rate']:.1f} %",
             f"{s['collisions']} / {s['collisions_meshes']} ({s['judged_on_meshes']})",
-            str(s["collisions_avoidable"]), str(s["self_collisions"]),
+            str(s["collisions_avoidable"]),
+            f"{s['self_collisions']} ({s['self_collisions_fold']})",
+            "-" if math.isnan(s["orientation_drift_max_pose"]) else
+            f"{math.degrees(s['orientation_drift_max_pose']):.2f}",
             str(s["near_misses"]), str(s["margins_missed"]),
             str(s["limit_excess"]),
             str(s["crashes"]),

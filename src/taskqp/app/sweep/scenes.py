@@ -1,5 +1,6 @@
-"""Seeded random scenes: a start configuration, a circle that starts at the end effector, and
-spheres, ellipsoids and hyperquadrics on the path and near the arm.
+"""Seeded random scenes: a start configuration, a circle that starts at the end effector (or a
+line that folds the arm into itself), and spheres, ellipsoids and hyperquadrics on the path and
+near the arm.
 
 ``make_scene(SceneSpec(...))`` is deterministic: the same spec gives the same scene on any
 machine, so a failing scene can be rerun alone (``taskqp sweep --scene K``).
@@ -18,7 +19,7 @@ from ...geometry import Hyperquadric, clearance
 from ...geometry.hyperquadric import MAX_EXPONENT
 from ...geometry.segment import PairField
 from ...motion import ConstantVelocity
-from ...reference import Circle, Timing
+from ...reference import Circle, Line, Timing
 from ...robot import RobotModel, load_robot
 from ...world import World
 from ..scenario import Scenario
@@ -43,6 +44,14 @@ class SceneSpec:
             0.05 to 0.5 m/s, half of them aimed at a point of the arm, and turning at up to
             1 rad/s), from a random stream of its own: the scenes of a sweep without moving
             obstacles are the same as before.
+        fold: the share of scenes whose reference folds the arm into itself: instead of the
+            circle, a line from the end effector to a point 5-10 cm off (square to) one of
+            the arm's own links nearer the base at q0 (self-collision-prone;
+            docs/self-collision.md); its obstacles are all drawn near the arm.
+        pose: the share of scenes whose stack also holds the tool's orientation (an
+            ``OrientationTask`` at level 1, as tasks/qp_pose.py adds to the default stack).
+        ``fold`` and ``pose`` are drawn from a third stream of the scene: without them the
+        scenes are the same as before.
     """
 
     seed: int
@@ -53,6 +62,8 @@ class SceneSpec:
     duration: float | None = None
     solver: str | None = None
     moving: float = 0.0
+    fold: float = 0.0
+    pose: float = 0.0
 
 
 class InvalidScene(Exception):
@@ -144,13 +155,28 @@ def make_scene(spec: SceneSpec) -> tuple[Scenario, dict[str, Any]]:
     period = float(rng.uniform(2.0, 4.0))
     timing: Timing = "smooth" if str(rng.choice(["smooth", "constant"])) == "smooth" \
         else "constant"
-    ref = Circle(center=center, radius=radius, period=period, timing=timing, theta0=theta0)
+    ref: Circle | Line = Circle(center=center, radius=radius, period=period, timing=timing,
+                                theta0=theta0)
     a, b = robot.segments(q0)
+    extra = np.random.default_rng([spec.seed, spec.index, 2])  # fold and pose only
+    folding = bool(extra.random() < spec.fold)
+    posed = bool(extra.random() < spec.pose)
+    if folding:  # to a point beside a link in the first half of the chain
+        i = int(extra.integers(max(1, len(a) // 2)))
+        p = a[i] + extra.random() * (b[i] - a[i])
+        d = extra.normal(size=3)
+        u = b[i] - a[i]
+        if float(u @ u) > 1e-12:  # off the link's axis, not along it
+            d -= (d @ u) / float(u @ u) * u
+        goal = p + d / np.linalg.norm(d) * (robot.capsules[i].radius + extra.uniform(0.05, 0.1))
+        ref = Line(start=ee, goal=goal, duration=period, timing=timing)
     obstacles: list[Hyperquadric] = []
     placed: list[str] = []
     for j in range(int(rng.integers(1, 5))):
         kind = str(rng.choice(KINDS))
         where = "path" if rng.random() < 0.5 else "arm"
+        if folding:  # the line runs along the arm itself: no room on it, all near the arm
+            where = "arm"
         for _ in range(MAX_TRIES):
             if where == "path":  # on the circle, away from its start
                 th = theta0 + rng.uniform(0.25, 0.9) * 2.0 * math.pi
@@ -184,4 +210,5 @@ def make_scene(spec: SceneSpec) -> tuple[Scenario, dict[str, Any]]:
     except TaskqpError as exc:
         raise InvalidScene(str(exc)) from None
     return sc, {"obstacles": placed, "circle_radius": radius, "period": period,
-                "timing": timing}
+                "timing": timing, "reference": "fold" if folding else "circle",
+                "pose": posed}
