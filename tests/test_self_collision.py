@@ -156,3 +156,19 @@ def test_a_start_in_self_collision_is_refused_with_the_pair_named():
     bad = qs[int(np.argmin(least))]
     with pytest.raises(ConfigError, match="clear of self-collision .* overlap by"):
         dataclasses.replace(sc, q0=bad)
+
+
+def test_an_obstacle_too_fast_for_the_arm_never_folds_it_into_itself():
+    """Sweep scene 65 (`taskqp sweep --scenes 100 --robots iiwa14 panda --duration 1.5
+    --moving 0.3 --fold 0.5 --pose 0.5`): a box-like hyperquadric at 0.44 m/s makes level 1
+    infeasible for about twenty cycles. The softened rung used to spread the slack over every
+    row alike, and pressed the Panda's links 2.5 mm into each other (by coal's capsule
+    distance); SelfCollision's rows now give way last (soften_weight), and its 10 mm hold."""
+    from taskqp.app.sweep import run_scene
+    from taskqp.app.sweep.scenes import SceneSpec
+
+    row = run_scene(SceneSpec(0, 65, "panda", duration=1.5, moving=0.3, fold=0.5, pose=0.5))
+    assert row["status"] == "ok" and row["infeasible_cycles"] >= 10  # the ladder ran
+    assert not row["self_collided"]
+    assert row["self_min_clearance"] >= 0.01 - 1e-4
+    assert not row["collided"]

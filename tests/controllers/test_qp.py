@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from taskqp.constraints import JointVelocityLimits, PseudoDistance
+from taskqp.constraints import Constraint, JointVelocityLimits, PseudoDistance
 from taskqp.controllers import ProjectionController, QPController, make_backend
 from taskqp.controllers.backends import SolverFailure
 from taskqp.tasks import Damping, LinkAvoidance, Posture, Tracking, constant_gain
@@ -208,3 +208,32 @@ def test_a_time_limit_is_the_qp_modes_and_positive():
     with pytest.raises(ConfigError, match="Stack.time_limit"):
         Stack(levels=[[Posture()]], time_limit=0.0)
     assert Stack(levels=[[Posture()]], time_limit=1e-3).mode_controller().time_limit == 1e-3
+
+
+class _Bound(Constraint):
+    """sign * q_dot_0 <= limit, with a given soften_weight."""
+
+    def __init__(self, sign: float, limit: float, weight: float) -> None:
+        self.sign, self.limit, self.soften_weight = sign, limit, weight
+
+    def rows(self, state):
+        G = np.zeros((1, state.robot.nv))
+        G[0, 0] = self.sign
+        return G, np.array([self.limit])
+
+
+def test_the_softened_rung_gives_way_where_the_weights_say(paper):
+    """Two rows no command meets together (q_dot_0 <= -0.1 and q_dot_0 >= 0.1): the ladder's
+    softened solve keeps the one whose constraint resists harder (soften_weight 1000, as
+    SelfCollision's) to within a thousandth of the conflict, and the other gives way."""
+    s = state_at(paper, paper.q0, 0.5)
+    for weights, held in (((1.0, 1000.0), 1), ((1000.0, 1.0), 0)):
+        cons = [_Bound(1.0, -0.1, weights[0]), _Bound(-1.0, -0.1, weights[1])]
+        sol = QPController([[Tracking(gain=constant_gain(1.0))]], cons,
+                           make_backend("daqp")).solve(s)
+        assert sol.levels[0] == "softened"
+        x = sol.qdot[0]
+        if held == 1:
+            assert x >= 0.1 - 2e-4  # q_dot_0 >= 0.1 kept
+        else:
+            assert x <= -0.1 + 2e-4

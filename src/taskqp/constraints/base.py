@@ -33,6 +33,9 @@ class Constraint(ABC):  # noqa: B024 (a constraint overrides rows(), box() or bo
     #: a box that gives way to the other constraints where they cannot all hold (the jerk
     #: limit: :class:`~taskqp.constraints.JointJerkLimits`); the QP mode counts the cycle
     yields: bool = False
+    #: how hard this constraint's rows resist when the ladder softens level 1: their slack's
+    #: weight, relative to the others' (the robot's own links give way last: SelfCollision)
+    soften_weight: float = 1.0
 
     def rows(self, state: CycleState) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """(G (k, nv), h (k,)): G q_dot <= h."""

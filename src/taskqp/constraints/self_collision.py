@@ -56,6 +56,9 @@ class SelfCollision(Barrier):
     braking: bool = True
     braking_share: float = 0.4
     trusted = True
+    # when level 1 must be softened (an obstacle faster than the arm), the robot's own links
+    # give way last: an obstacle's contact may be unavoidable, folding into itself is not
+    soften_weight = 1000.0
 
     def __post_init__(self) -> None:
         real("SelfCollision.margin", self.margin, "a clearance >= 0 in metres", ge=0.0)

@@ -86,6 +86,7 @@ class QPController:
         self._n_hard = len(boxes) - sum(c.yields for c in boxes)
         self._rows = [c for c in self.constraints if type(c).rows is not Constraint.rows]
         self._names = tuple(type(c).__name__ for c in self._rows + self._boxes)
+        self._soften = np.array([float(c.soften_weight) for c in self._rows])
         self.backend = backend
         self.eps = regularization
         self.rank_tol = rank_tol
@@ -355,7 +356,10 @@ class QPController:
         G, h = G * scale[:, None], h * scale
         Hs = np.zeros((n + m, n + m))
         Hs[:n, :n] = H
-        Hs[n:, n:] = self.slack_weight * np.eye(m)
+        # each row's slack weighted by its constraint's soften_weight (rows in _rows order)
+        counts = np.diff(self._row_end, prepend=0)
+        weights = np.repeat(self._soften, counts) if counts.sum() == m else np.ones(m)
+        Hs[n:, n:] = np.diag(self.slack_weight * weights)
         gs = np.concatenate([g, np.zeros(m)])
         Gs = np.hstack([G, -np.eye(m)])
         lbs = np.concatenate([lb, np.zeros(m)])
