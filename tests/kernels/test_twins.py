@@ -160,9 +160,8 @@ def test_field_and_adjustment(seed, n_obs, smooth, beta):
     close(got[0], want[0])
     close(got[1], want[1])
     for cap in (10.0, 0.01):
-        for moving in (True, False):
-            args = (x, v, S, grad, centers, linear, angular, moving, beta, 3.0, 0.05, smooth,
-                    0.05, cap)
+        for lin, ang in ((linear, angular), (np.zeros_like(linear), np.zeros_like(angular))):
+            args = (x, v, S, grad, centers, lin, ang, beta, 3.0, 0.05, smooth, 0.05, cap)
             close(repulsion._adjustment(*args), twins.adjustment(*args))
 
 

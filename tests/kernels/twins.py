@@ -131,10 +131,8 @@ def field(x, v, S, grad_S, centers, linear, angular, beta, threshold, min_S, smo
     return U, np.where(act[:, None], F, 0.0)
 
 
-def adjustment(x, v, S, grad_S, centers, linear, angular, moving, beta, threshold, min_S,
+def adjustment(x, v, S, grad_S, centers, linear, angular, beta, threshold, min_S,
                smooth, scale, max_speed):
-    if not moving:
-        linear = angular = np.zeros((len(S), 3))
     _, F = field(x, v, S, grad_S, centers, linear, angular, beta, threshold, min_S, smooth)
     dx = scale * F.sum(axis=0)
     n = np.linalg.norm(dx)

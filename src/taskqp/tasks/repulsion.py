@@ -141,10 +141,12 @@ class DynamicRepulsion:
         else:
             v = state.xd_dot
         w = state.world
-        moving = self.relative and w.moving
-        return _adjustment(state.x_ee, v, S, grad, w.center, w.linear, w.angular, moving,
-                           float(self.beta), float(self.threshold), float(self.min_S),
-                           self.cutoff == "smooth", float(self.scale), float(self.max_speed))
+        # relative to each obstacle's twist; a still world's twists are zero already, and the
+        # printed field (relative=False) among moving obstacles takes zero twists
+        lin, ang = (w.linear, w.angular) if self.relative or not w.moving else _still(len(w))
+        return _adjustment(state.x_ee, v, S, grad, w.center, lin, ang, float(self.beta),
+                           float(self.threshold), float(self.min_S), self.cutoff == "smooth",
+                           float(self.scale), float(self.max_speed))
 
     @property
     def activation_zone(self) -> float:
@@ -191,17 +193,25 @@ def _field(x, v, S, grad_S, centers, linear, angular, beta, threshold, min_S, sm
     return U, F
 
 
+_STILL: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
+
+
+def _still(n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Zero twists (n, 3), made once per obstacle count (never written; writable, so that
+    the kernel needs no read-only specialisation)."""
+    got = _STILL.get(n)
+    if got is None:
+        z = np.zeros((n, 3))
+        got = _STILL[n] = (z, z)
+    return got
+
+
 @kernel
-def _adjustment(x, v, S, grad_S, centers, linear, angular, moving, beta, threshold, min_S,
-                smooth, scale, max_speed):
+def _adjustment(x, v, S, grad_S, centers, linear, angular, beta, threshold, min_S, smooth,
+                scale, max_speed):
     """Delta x_adj = scale * sum of F over obstacles (3,), capped at max_speed [m/s]; v
-    relative to each obstacle's twist when ``moving``, else v itself."""
-    if moving:
-        _, F = _field(x, v, S, grad_S, centers, linear, angular, beta, threshold, min_S,
-                      smooth)
-    else:
-        still = np.zeros((S.shape[0], 3))
-        _, F = _field(x, v, S, grad_S, centers, still, still, beta, threshold, min_S, smooth)
+    relative to each obstacle's twist linear, angular (O, 3)."""
+    _, F = _field(x, v, S, grad_S, centers, linear, angular, beta, threshold, min_S, smooth)
     dx = np.zeros(3)
     for o in range(F.shape[0]):
         for i in range(3):
