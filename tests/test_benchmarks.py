@@ -59,3 +59,16 @@ def test_smooth_benchmark_writes_its_table(tmp_path):
         ("moving_sphere", "qp_smooth")]
     extra = {(c[0].strip(), c[1].strip()): int(c[5].split()[0]) for c in rows}
     assert extra[("paper_iiwa14", "qp")] == 0 and extra[("paper_iiwa14", "qp_smooth")] > 0
+
+
+def test_self_pairs_benchmark_writes_its_table(tmp_path):
+    """benchmarks.self_pairs: the Panda without, with the default and with every checked
+    self-collision pair as a row."""
+    out = tmp_path / "self_pairs.md"
+    r = subprocess.run([sys.executable, "-m", "benchmarks.self_pairs", "--reps", "1", "--out",
+                        str(out)], cwd=ROOT, capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stderr[-2000:]
+    rows = [line for line in out.read_text().splitlines()
+            if line.startswith("| without") or line.startswith("| default")
+            or line.startswith("| every checked pair (38)")]
+    assert len(rows) == 3 and rows[0].split("|")[4].strip() == "1.00"
