@@ -36,11 +36,14 @@ from .world import World, _rotation
 
 @dataclass
 class _Track:
-    """The poses of one obstacle within the window: times (N,), positions, rotations."""
+    """The poses of one obstacle within the window: times (N,), positions, rotations; and
+    the twist fitted to them (refitted when a pose arrives, not every control cycle)."""
 
     t: deque[float] = field(default_factory=deque)
     p: deque[NDArray[np.float64]] = field(default_factory=deque)
     R: deque[NDArray[np.float64]] = field(default_factory=deque)
+    v: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
+    w: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
 
 
 class TwistEstimator:
@@ -80,20 +83,13 @@ class TwistEstimator:
             tr.t.popleft()
             tr.p.popleft()
             tr.R.popleft()
+        tr.v, tr.w = _fit(tr)
 
     def twist(self, name: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """(linear (3,) [m/s], angular (3,) [rad/s], world frame) of obstacle ``name`` from the
         poses in its window; zero from a single pose."""
         tr = self._track(name)
-        if len(tr.t) < 2:
-            return np.zeros(3), np.zeros(3)
-        t = np.fromiter(tr.t, float, len(tr.t))
-        dt = t - t.mean()
-        den = float(dt @ dt)
-        P = np.array(tr.p)
-        R_last = tr.R[-1]
-        phi = np.array([pin.log3(R @ R_last.T) for R in tr.R])  # (N, 3), world frame
-        return dt @ (P - P.mean(axis=0)) / den, dt @ (phi - phi.mean(axis=0)) / den
+        return tr.v.copy(), tr.w.copy()
 
     def estimate(self, name: str, t: float) -> tuple[NDArray[np.float64], NDArray[np.float64],
                                                      NDArray[np.float64], NDArray[np.float64]]:
@@ -101,12 +97,12 @@ class TwistEstimator:
         time t [s]: the last pose seen, carried to t at the estimated twist (no further than
         ``max_age`` past the pose)."""
         tr = self._track(name)
-        v, w = self.twist(name)
+        v, w = tr.v, tr.w
         age = t - tr.t[-1]
         if self.max_age is not None:
             age = min(age, self.max_age)
         age = max(age, 0.0)
-        return (tr.p[-1] + v * age, pin.exp3(w * age) @ tr.R[-1], v, w)
+        return (tr.p[-1] + v * age, pin.exp3(w * age) @ tr.R[-1], v.copy(), w.copy())
 
     def apply(self, world: World, t: float) -> None:
         """Every observed obstacle's :meth:`estimate` at time t into ``world``
@@ -121,6 +117,20 @@ class TwistEstimator:
             raise ConfigError("obstacle", name, "an obstacle observed at least once ("
                               + (", ".join(self._tracks) or "none yet") + ")")
         return tr
+
+
+def _fit(tr: _Track) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The least-squares slopes of a track's positions and rotation vectors
+    log(R_i R_last^T) against time (module docstring); zero from a single pose."""
+    if len(tr.t) < 2:
+        return np.zeros(3), np.zeros(3)
+    t = np.fromiter(tr.t, float, len(tr.t))
+    dt = t - t.mean()
+    den = float(dt @ dt)
+    P = np.array(tr.p)
+    R_last = tr.R[-1]
+    phi = np.array([pin.log3(R @ R_last.T) for R in tr.R])  # (N, 3), world frame
+    return dt @ (P - P.mean(axis=0)) / den, dt @ (phi - phi.mean(axis=0)) / den
 
 
 def slope_noise(sigma: float, n: int, spacing: float) -> float:

@@ -194,12 +194,15 @@ class QPController:
                 for c in self._boxes[self._n_hard:]:
                     c.approach(state, qdot, lb_s, ub_s)
                 lb_s, ub_s = _within(lb, ub, lb_s, ub_s)
-                # shaped, else the bare jerk box (a barrier may need all of it)
-                for box in ((lb_s, ub_s), _within(lb, ub, lb_y, ub_y)):
-                    q2, s2, late2 = self._cascade(state, G, h, box[0], box[1], start, rows)
+                # shaped, else the bare jerk box (a barrier may need all of it; made only
+                # when the shaped pass fails)
+                for bare in (False, True):
+                    if bare:
+                        lb_s, ub_s = _within(lb, ub, lb_y, ub_y)
+                    q2, s2, late2 = self._cascade(state, G, h, lb_s, ub_s, start, rows)
                     if q2 is not None and s2[0] == "solved":
                         qdot, status, late = q2, s2, late2
-                        lb, ub = box
+                        lb, ub = lb_s, ub_s
                         break
             # the command leaves the jerk box: it gave way to the barriers or limits
             relaxed = qdot is None or not _inside(qdot, self._no_eq, self._no_b, lb_y, ub_y,
