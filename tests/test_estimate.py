@@ -107,6 +107,7 @@ def test_a_loop_that_sees_the_sphere_through_a_camera_keeps_clear(noise, delay):
         a, b = probe.a, probe.b
         least = min(least, float(np.min(capsule_clearance(a, b, sc.robot.radii,
                                                           true.obstacles[0])[0])))
+    print(f"camera noise {1e3 * noise:g} mm: least clearance {1e3 * least:.2f} mm")  # (-s)
     if noise == 0.0:
         assert least >= 0.005 - 1e-4
     else:
