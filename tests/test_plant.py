@@ -209,3 +209,27 @@ def test_the_pandas_published_acceleration_limits_keep_it_clear_on_the_plant():
     assert published["velocity_tracking_max"] < 0.5
     assert not published["limit_excess"] and published["acceleration_ratio"] <= 1 + 1e-6
     assert published["acceleration_limit"] == 7.5  # the tightest joint's; each has its own
+
+
+def test_the_torque_bound_keeps_the_xarm7_clear_in_the_realistic_cell():
+    """Scene 325 of the UR5/xArm7 campaign (docs/reliability.md): with 50 rad/s^2 on every
+    joint (tasks/qp_a50.py) the xArm7's joint loops sit at a torque limit for hundreds of
+    cycles, the arm lags its commands by rad/s and collides in an avoidable cycle, by both
+    judges; with the default's a_max="robot" (taskqp knows no maker's limits for it: what
+    each joint's torque gives against gravity, at most 50) no loop reaches a torque limit
+    and the arm keeps clear, within every limit."""
+    from taskqp.app.sweep import run_scene
+    from taskqp.app.sweep.scenes import SceneSpec
+
+    cell = Faults(latency=2, joint_noise=1e-3, obstacle_rate=30.0, obstacle_delay=0.03)
+    rows = {tasks: run_scene(SceneSpec(0, 325, "xarm7", tasks, 0.001, 1.0, None, 0.3, 0.3,
+                                       0.3, "mujoco", cell))
+            for tasks in ("qp_a50", "qp")}
+    a50, own = rows["qp_a50"], rows["qp"]
+    assert a50["status"] == own["status"] == "ok"
+    assert a50["collided_avoidable"] and a50["collided_plant"]
+    assert a50["torque_saturated_cycles"] > 100 and a50["velocity_tracking_max"] > 1.0
+    assert not own["collided"] and not own["collided_plant"]
+    assert own["torque_saturated_cycles"] == 0 and own["velocity_tracking_max"] < 0.5
+    assert not own["limit_excess"] and own["acceleration_ratio"] <= 1 + 1e-6
+    assert own["acceleration_limit"] < 10.0  # its second joint's, from its torque

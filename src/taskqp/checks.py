@@ -36,17 +36,18 @@ def real(field: str, value: Any, expected: str, *, gt: float | None = None,
 
 
 def accelerations(field: str, value: Any, none_ok: bool = False) -> None:
-    """Check an acceleration limit: one positive finite number or one per joint [rad/s^2]
-    (or None if ``none_ok``), else :class:`ConfigError` naming ``field``."""
-    if value is None and none_ok:
+    """Check an acceleration limit: one positive finite number or one per joint [rad/s^2],
+    or ``"robot"`` (the robot's own, :mod:`taskqp.acceleration`), or None if ``none_ok``;
+    else :class:`ConfigError` naming ``field``."""
+    if (value is None and none_ok) or (isinstance(value, str) and value == "robot"):
         return
-    try:
+    try:  # other text ("50", a misspelt "robot") is not read as a number
         a = np.asarray(value, dtype=float)
-        ok = bool(np.all(np.isfinite(a)) and np.all(a > 0))
+        ok = not isinstance(value, str) and bool(np.all(np.isfinite(a)) and np.all(a > 0))
     except (TypeError, ValueError):
         ok = False
     if not ok:
-        raise ConfigError(field, value, "positive accelerations [rad/s^2]"
+        raise ConfigError(field, value, "positive accelerations [rad/s^2], 'robot'"
                           + (" or None" if none_ok else ""))
 
 

@@ -135,6 +135,9 @@ class Controller:
         self.mode = stack.mode_controller()
         self.guard = stack.guard
         self._fields = [c for c in stack.components() if isinstance(c, DynamicRepulsion)]
+        if any(isinstance(getattr(c, "a_max", None), str)
+               for c in (*stack.constraints, stack.guard)):
+            robot.acceleration_limits()  # a_max="robot": searched here, not in the first cycle
         #: names of the stack's constraints (what ``StepResult.active`` can hold)
         self.constraint_names: tuple[str, ...] = tuple(dict.fromkeys(
             type(c).__name__ for c in stack.constraints))

@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .acceleration import per_joint
 from .checks import accelerations, real
 from .kernels import kernel
 
@@ -44,8 +45,9 @@ class OutputGuard:
 
     Attributes:
         velocity_scale: fraction of each joint's speed limit allowed, in (0, 1].
-        a_max: acceleration limit [rad/s^2], one for every joint or one per joint; None for
-            no acceleration limit (then the braking bound uses none either).
+        a_max: acceleration limit [rad/s^2], one for every joint or one per joint, or
+            ``"robot"`` (the robot's own, :mod:`taskqp.acceleration`); None for no
+            acceleration limit (then the braking bound uses none either).
         tolerance: corrections smaller than this [rad/s] are not counted as guard actions.
         position_tolerance: [rad] how far a measured joint may be from the truth (encoder
             noise): where the braking or position bound asks for more than a_max, a joint
@@ -54,7 +56,7 @@ class OutputGuard:
     """
 
     velocity_scale: float = 1.0
-    a_max: float | ArrayLike | None = 50.0
+    a_max: float | ArrayLike | str | None = 50.0
     tolerance: float = 1e-6
     position_tolerance: float = 0.0
 
@@ -72,8 +74,7 @@ class OutputGuard:
         key = (id(state.robot), state.dt)
         if self._key != key:
             r = state.robot
-            a = np.zeros(r.nv) if self.a_max is None else np.broadcast_to(
-                np.asarray(self.a_max, dtype=float), (r.nv,)).copy()
+            a = np.zeros(r.nv) if self.a_max is None else per_joint(self.a_max, r).copy()
             self._const = (np.ascontiguousarray(r.q_upper, dtype=float),
                            np.ascontiguousarray(r.q_lower, dtype=float),
                            self.velocity_scale * np.asarray(r.v_max, dtype=float), a,

@@ -25,6 +25,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from .acceleration import robot_limits, torque_bound
 from .errors import ConfigError, FrameNotFound, RobotNotFound
 from .geometry.clearance import segment_point_distance
 from .geometry.fit import fit_capsules
@@ -171,7 +172,9 @@ class RobotModel:
         q_lower, q_upper: (nq,) joint position limits [rad or m] (+-inf where none).
         v_max: (nv,) joint velocity limits [rad/s or m/s] (inf where none).
         a_max: (nv,) the joint acceleration limits its maker publishes [rad/s^2]
-            (:data:`PUBLISHED_ACCELERATION`), or None (a URDF carries none).
+            (:data:`PUBLISHED_ACCELERATION`), or None (a URDF carries none);
+            :attr:`torque_acceleration` what its torques give, :meth:`acceleration_limits`
+            the limits ``a_max="robot"`` reads (:mod:`taskqp.acceleration`).
         ee_frame: name of the end-effector frame; ee_joint, ee_local: its parent joint and
             position in that joint's frame [m].
         capsules: the link capsules, in chain order.
@@ -215,6 +218,7 @@ class RobotModel:
         self.v_max[self.v_max <= 0] = np.inf
         a = PUBLISHED_ACCELERATION.get(name)
         self.a_max = None if a is None or len(a) != self.nv else np.array(a, dtype=float)
+        self._torque_acceleration: NDArray[np.float64] | None | bool = False  # not yet
         if not model.existFrame(ee_frame):
             raise FrameNotFound(ee_frame, name, self.frame_names())
         fid = model.getFrameId(ee_frame)
@@ -244,6 +248,21 @@ class RobotModel:
                 raise FrameNotFound(name, self.name, self.frame_names())
             fid = self._frame_ids[name] = int(self.model.getFrameId(name))
         return fid
+
+    @property
+    def torque_acceleration(self) -> NDArray[np.float64] | None:
+        """(nv,) [rad/s^2] each joint's acceleration from its torque limit alone, at rest,
+        against gravity, in its worst pose (:func:`taskqp.acceleration.torque_bound`, searched
+        once, on first use); None without effort limits on every joint."""
+        if self._torque_acceleration is False:
+            self._torque_acceleration = torque_bound(self.model, self.q_lower, self.q_upper)
+        return self._torque_acceleration  # type: ignore[return-value]
+
+    def acceleration_limits(self) -> NDArray[np.float64]:
+        """(nv,) [rad/s^2] what ``a_max="robot"`` reads: :attr:`a_max` where the maker
+        publishes it, else :attr:`torque_acceleration` capped at 50, else 50
+        (:func:`taskqp.acceleration.robot_limits`)."""
+        return robot_limits(self)
 
     @property
     def joint_names(self) -> list[str]:

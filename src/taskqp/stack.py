@@ -145,9 +145,14 @@ class Stack:
             return
         if not any(type(c).rows is not Constraint.rows for c in self.constraints):
             return  # no rows (barriers) for the guard to undo
-        g = np.asarray(self.guard.a_max, dtype=float)
+        g_max = self.guard.a_max
         for c in self.constraints:
+            if isinstance(c, JointAccelerationLimits) and (
+                    isinstance(c.a_max, str) or isinstance(g_max, str)):
+                return  # the robot's own: the same limits, or not comparable before the
+                # robot is known (as per-joint limits of other lengths, below)
             if isinstance(c, JointAccelerationLimits):
+                g = np.asarray(g_max, dtype=float)
                 a = np.asarray(c.a_max, dtype=float)
                 try:
                     if np.all(a <= g):

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..acceleration import per_joint
 from ..checks import accelerations
 from ..kernels import kernel
 from .base import Constraint
@@ -27,25 +28,25 @@ class JointAccelerationLimits(Constraint):
     level 1 is softened.
 
     Attributes:
-        a_max: one limit for every joint, or one per joint [rad/s^2].
+        a_max: one limit for every joint, or one per joint [rad/s^2], or ``"robot"``: the
+            robot's own (its maker's, else what its torques give, at most 50;
+            :mod:`taskqp.acceleration`).
     """
 
-    a_max: float | ArrayLike = 10.0
+    a_max: float | ArrayLike | str = 10.0
 
     trusted = True
 
     def __post_init__(self) -> None:
         accelerations("JointAccelerationLimits.a_max", self.a_max)
-        self._a: NDArray[np.float64] | None = None  # a_max per joint, made per robot
+        self._a: tuple[int, NDArray[np.float64]] | None = None  # (id(robot), a_max per joint)
 
     def box(self, state: CycleState, lb: NDArray[np.float64], ub: NDArray[np.float64]
             ) -> None:
-        nv = state.robot.nv
-        a = self._a
-        if a is None or a.shape[0] != nv:  # per robot, once
-            a = self._a = np.ascontiguousarray(np.broadcast_to(
-                np.asarray(self.a_max, dtype=float), (nv,)))
-        _acceleration_box(state.qdot_prev, a, state.dt, lb, ub)
+        robot = state.robot
+        if self._a is None or self._a[0] != id(robot):  # per robot, once
+            self._a = (id(robot), per_joint(self.a_max, robot))
+        _acceleration_box(state.qdot_prev, self._a[1], state.dt, lb, ub)
 
 
 @kernel

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..acceleration import per_joint
 from ..checks import accelerations, real
 from ..guard import brake_speed
 from ..kernels import kernel
@@ -37,8 +38,8 @@ class JointPositionLimits(Barrier):
     Attributes:
         gain: barrier rate [1/s].
         margin: [rad] kept from each limit.
-        a_max: [rad/s^2] the acceleration limit, one for every joint or one per joint (as
-            the stack's JointAccelerationLimits); None: no braking bound.
+        a_max: [rad/s^2] the acceleration limit, one for every joint or one per joint, or
+            ``"robot"`` (as the stack's JointAccelerationLimits); None: no braking bound.
         tolerance: [rad] how far past a limit (by the measured q) the joint may be braked at
             a_max rather than stopped at once.
         braking_share: the share of a_max, in (0, 1], the box counts on to stop a joint before
@@ -48,7 +49,7 @@ class JointPositionLimits(Barrier):
 
     gain: float = 20.0
     margin: float = 0.0
-    a_max: float | ArrayLike | None = None
+    a_max: float | ArrayLike | str | None = None
     tolerance: float = 0.0
     braking_share: float = 0.7
     trusted = True
@@ -63,7 +64,7 @@ class JointPositionLimits(Barrier):
         real("JointPositionLimits.braking_share", self.braking_share, "a share in (0, 1]",
              gt=0.0, le=1.0)
         accelerations("JointPositionLimits.a_max", self.a_max, none_ok=True)
-        self._a: NDArray[np.float64] | None = None  # a_max per joint, made per robot
+        self._a: tuple[int, NDArray[np.float64]] | None = None  # (id(robot), a_max per joint)
 
     def compute_barrier(self, state: CycleState
                         ) -> tuple[NDArray[np.float64], NDArray[np.float64], None]:
@@ -76,10 +77,9 @@ class JointPositionLimits(Barrier):
     def box(self, state: CycleState, lb: NDArray[np.float64], ub: NDArray[np.float64]
             ) -> None:
         robot = state.robot
-        a = self._a
-        if a is None or a.shape[0] != robot.nv:  # per robot, once (zeros: no a_max)
-            a = self._a = np.ascontiguousarray(np.broadcast_to(np.asarray(
-                0.0 if self.a_max is None else self.a_max, dtype=float), (robot.nv,)))
+        if self._a is None or self._a[0] != id(robot):  # per robot, once (zeros: no a_max)
+            self._a = (id(robot), per_joint(0.0 if self.a_max is None else self.a_max, robot))
+        a = self._a[1]
         # infinite limits give -inf / +inf here, which leave the box as it is
         _position_box(state.q, robot.q_lower, robot.q_upper, float(self.margin),
                       self.rate(state.dt), state.qdot_prev, a, self.a_max is not None,

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ...acceleration import per_joint
 from ..files import write_json, write_text
 from ..metrics import BUDGET
 from ..pool import default_jobs, run_all
@@ -97,7 +98,7 @@ def run_scene(spec: SceneSpec) -> dict[str, Any]:
                       f"({Path(tb.filename).name}:{tb.lineno})"}
     m = res.metrics
     jl = m["joint_limits"]
-    a_lim = _acceleration_limit(st, sc.robot.nv)
+    a_lim = _acceleration_limit(st, sc.robot)
     a_ratio = (None if a_lim is None else
                float(np.max(np.asarray(m["joint_acceleration_per_joint"]) / a_lim)))
     row |= {
@@ -200,15 +201,15 @@ def _after_contact(res: Any, m: dict[str, Any], a_lim: NDArray[np.float64] | Non
     return t_excess is not None and t_contact is not None and t_contact <= t_excess + 1e-12
 
 
-def _acceleration_limit(stack: Any, nv: int) -> NDArray[np.float64] | None:
+def _acceleration_limit(stack: Any, robot: Any) -> NDArray[np.float64] | None:
     """(nv,) each joint's tightest acceleration limit the stack promises (guard or
-    constraint) [rad/s^2], or None."""
+    constraint) on ``robot`` [rad/s^2], or None."""
     lims = []
     if stack.guard is not None and stack.guard.a_max is not None:
-        lims.append(np.broadcast_to(np.asarray(stack.guard.a_max, dtype=float), (nv,)))
+        lims.append(per_joint(stack.guard.a_max, robot))
     for c in stack.constraints:
         if type(c).__name__ == "JointAccelerationLimits":
-            lims.append(np.broadcast_to(np.asarray(c.a_max, dtype=float), (nv,)))
+            lims.append(per_joint(c.a_max, robot))
     return np.min(lims, axis=0) if lims else None
 
 
