@@ -41,7 +41,10 @@ def make_stack() -> taskqp.Stack:
         levels=[[tracking, Damping(weight=1e-3)], [Posture(target="initial", gain=1.0)]],
         constraints=[PseudoDistance(margin=0.005, activation=3.0, points=5),
                      JointPositionLimits(), JointVelocityLimits(),
-                     JointAccelerationLimits(a_max=50.0)])
+                     # the robot's own limits: its maker's where taskqp knows them, else what
+                     # its joint torques give, at most 50 rad/s^2 (50 on the iiwa14)
+                     JointAccelerationLimits(a_max="robot")],
+        guard=taskqp.OutputGuard(a_max="robot"))
 
 
 def main() -> None:
