@@ -184,6 +184,27 @@ def test_two_deep_verdicts_agree_whatever_their_depths():
     assert row["judge_gap"] > 5e-3 and row["judges_agree"]
 
 
+def _at_50_and_its_own(index, robot, **spec):
+    """Sweep scene ``index`` of seed 0 run with 50 rad/s^2 on every joint (tasks/qp_a50.py)
+    and with the default stack's a_max="robot"; asserts what both plant tests show: at 50 the
+    joint loops saturate, the arm lags its commands and collides in an avoidable cycle by
+    both judges; with its own limits no loop saturates and the arm keeps clear, within every
+    limit. Returns the two rows."""
+    from taskqp.app.sweep import run_scene
+    from taskqp.app.sweep.scenes import SceneSpec
+
+    a50, own = (run_scene(SceneSpec(0, index, robot, tasks, dt=0.001, duration=1.0, moving=0.3,
+                                    fold=0.3, pose=0.3, plant="mujoco", **spec))
+                for tasks in ("qp_a50", "qp"))
+    assert a50["status"] == own["status"] == "ok"
+    assert a50["collided_avoidable"] and a50["collided_plant"]
+    assert a50["torque_saturated_cycles"] > 100 and a50["velocity_tracking_max"] > 1.0
+    assert not own["collided"] and not own["collided_plant"]
+    assert own["torque_saturated_cycles"] == 0 and own["velocity_tracking_max"] < 0.5
+    assert not own["limit_excess"] and own["acceleration_ratio"] <= 1 + 1e-6
+    return a50, own
+
+
 def test_the_pandas_published_acceleration_limits_keep_it_clear_on_the_plant():
     """Sweep scene 91 (seed 0) on MuJoCo without faults: 50 rad/s^2 on every joint
     (tasks/qp_a50.py, the default before it took the maker's limits) is more than the Panda's
@@ -191,23 +212,10 @@ def test_the_pandas_published_acceleration_limits_keep_it_clear_on_the_plant():
     rad/s) and it collides in an avoidable cycle, by both judges; the default stack, with
     libfranka's limits, keeps every joint loop within its torques and the arm clear, within
     every limit per joint."""
-    from taskqp.app.sweep import run_scene
-    from taskqp.app.sweep.scenes import SceneSpec
-
     robot = taskqp.load_robot("panda")
     np.testing.assert_array_equal(robot.a_max, [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0])
     assert taskqp.load_robot("iiwa14").a_max is None
-    rows = {tasks: run_scene(SceneSpec(0, 91, "panda", tasks, dt=0.001, duration=1.0,
-                                       moving=0.3, fold=0.3, pose=0.3, plant="mujoco"))
-            for tasks in ("qp_a50", "qp")}
-    default, published = rows["qp_a50"], rows["qp"]
-    assert default["status"] == published["status"] == "ok"
-    assert default["collided_avoidable"] and default["collided_plant"]
-    assert default["torque_saturated_cycles"] > 100 and default["velocity_tracking_max"] > 1.0
-    assert not published["collided"] and not published["collided_plant"]
-    assert published["torque_saturated_cycles"] == 0
-    assert published["velocity_tracking_max"] < 0.5
-    assert not published["limit_excess"] and published["acceleration_ratio"] <= 1 + 1e-6
+    _, published = _at_50_and_its_own(91, "panda")
     assert published["acceleration_limit"] == 7.5  # the tightest joint's; each has its own
 
 
@@ -218,18 +226,6 @@ def test_the_torque_bound_keeps_the_xarm7_clear_in_the_realistic_cell():
     judges; with the default's a_max="robot" (taskqp knows no maker's limits for it: what
     each joint's torque gives against gravity, at most 50) no loop reaches a torque limit
     and the arm keeps clear, within every limit."""
-    from taskqp.app.sweep import run_scene
-    from taskqp.app.sweep.scenes import SceneSpec
-
     cell = Faults(latency=2, joint_noise=1e-3, obstacle_rate=30.0, obstacle_delay=0.03)
-    rows = {tasks: run_scene(SceneSpec(0, 325, "xarm7", tasks, 0.001, 1.0, None, 0.3, 0.3,
-                                       0.3, "mujoco", cell))
-            for tasks in ("qp_a50", "qp")}
-    a50, own = rows["qp_a50"], rows["qp"]
-    assert a50["status"] == own["status"] == "ok"
-    assert a50["collided_avoidable"] and a50["collided_plant"]
-    assert a50["torque_saturated_cycles"] > 100 and a50["velocity_tracking_max"] > 1.0
-    assert not own["collided"] and not own["collided_plant"]
-    assert own["torque_saturated_cycles"] == 0 and own["velocity_tracking_max"] < 0.5
-    assert not own["limit_excess"] and own["acceleration_ratio"] <= 1 + 1e-6
+    _, own = _at_50_and_its_own(325, "xarm7", faults=cell)
     assert own["acceleration_limit"] < 10.0  # its second joint's, from its torque

@@ -117,8 +117,8 @@ def robot_limits(robot: Limited) -> NDArray[np.float64]:
 
 
 def per_joint(value: Any, robot: Limited) -> NDArray[np.float64]:
-    """(nv,) contiguous [rad/s^2]: ``value`` (one limit, one per joint, or ``"robot"``)
-    for each joint of ``robot``."""
+    """(nv,) [rad/s^2], a new C-ordered array of the caller's: ``value`` (one limit, one per
+    joint, or ``"robot"``) for each joint of ``robot``."""
     if isinstance(value, str):  # "robot" (the checks let nothing else through)
-        return np.ascontiguousarray(robot_limits(robot))
-    return np.ascontiguousarray(np.broadcast_to(np.asarray(value, dtype=float), (robot.nv,)))
+        return robot_limits(robot)
+    return np.array(np.broadcast_to(np.asarray(value, dtype=float), (robot.nv,)))

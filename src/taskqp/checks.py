@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .acceleration import ROBOT
 from .errors import ConfigError, OutputError
 
 _F64 = np.dtype(np.float64)
@@ -39,7 +40,7 @@ def accelerations(field: str, value: Any, none_ok: bool = False) -> None:
     """Check an acceleration limit: one positive finite number or one per joint [rad/s^2],
     or ``"robot"`` (the robot's own, :mod:`taskqp.acceleration`), or None if ``none_ok``;
     else :class:`ConfigError` naming ``field``."""
-    if (value is None and none_ok) or (isinstance(value, str) and value == "robot"):
+    if (value is None and none_ok) or (isinstance(value, str) and value == ROBOT):
         return
     try:  # other text ("50", a misspelt "robot") is not read as a number
         a = np.asarray(value, dtype=float)

@@ -74,7 +74,7 @@ class OutputGuard:
         key = (id(state.robot), state.dt)
         if self._key != key:
             r = state.robot
-            a = np.zeros(r.nv) if self.a_max is None else per_joint(self.a_max, r).copy()
+            a = np.zeros(r.nv) if self.a_max is None else per_joint(self.a_max, r)
             self._const = (np.ascontiguousarray(r.q_upper, dtype=float),
                            np.ascontiguousarray(r.q_lower, dtype=float),
                            self.velocity_scale * np.asarray(r.v_max, dtype=float), a,

@@ -147,18 +147,16 @@ class Stack:
             return  # no rows (barriers) for the guard to undo
         g_max = self.guard.a_max
         for c in self.constraints:
-            if isinstance(c, JointAccelerationLimits) and (
-                    isinstance(c.a_max, str) or isinstance(g_max, str)):
+            if not isinstance(c, JointAccelerationLimits):
+                continue
+            if isinstance(c.a_max, str) or isinstance(g_max, str):
                 return  # the robot's own: the same limits, or not comparable before the
                 # robot is known (as per-joint limits of other lengths, below)
-            if isinstance(c, JointAccelerationLimits):
-                g = np.asarray(g_max, dtype=float)
-                a = np.asarray(c.a_max, dtype=float)
-                try:
-                    if np.all(a <= g):
-                        return
-                except ValueError:  # per-joint limits of other lengths: not comparable here
+            try:
+                if np.all(np.asarray(c.a_max, dtype=float) <= np.asarray(g_max, dtype=float)):
                     return
+            except ValueError:  # per-joint limits of other lengths: not comparable here
+                return
         warnings.warn(LimitsWarning(
             f"OutputGuard.a_max = {self.guard.a_max!r} rad/s^2 limits the commands' "
             "acceleration but no JointAccelerationLimits in the QP is as tight: the guard "
