@@ -54,11 +54,6 @@ def test_value_slope_minimiser_local_world(seed):
     S2, g2 = twins.value(u, h, e)
     close(S, S2)
     close(g, g2)
-    for quad in (True, False):
-        got = segment._at(*u, h, 1.0 / h**2, e, quad, np.empty(3), np.empty(3))
-        want = twins.at(u, h, e, quad)
-        close(got[0], want[0])
-        close(np.array(got[1:]), want[1])
     N, U, lam = rng.normal(size=3), rng.normal(size=3), float(rng.random())
     close(segment._slope(N, U, lam, h, e), twins.slope(N, U, lam, h, e))
     got, want = segment._minimiser(N, U, h, e, 20, 5), twins.minimiser(N, U, h, e, 20, 5)
@@ -599,7 +594,7 @@ TESTED = {
     "guard.brake_speed",
     "reference._circle", "state._pair_rates", "convex._coordinate", "convex._surface_scale",
     "convex._project", "convex._level", "convex._segment_distance",
-    "convex._capsule_clearances", "segment._along", "segment._at", "pseudo_distance._nearest",
+    "convex._capsule_clearances", "segment._along", "pseudo_distance._nearest",
     "pseudo_distance._sample_barriers", "pseudo_distance._link_row", "pseudo_distance._missed",
     "pseudo_distance._braking", "dense.matmul", "dense.gram", "dense.matvec", "dense.tmatvec",
     "dense.spd_solve", "capsule_pairs._clamp01", "capsule_pairs._pairs", "self_collision._active",

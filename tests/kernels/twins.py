@@ -20,11 +20,6 @@ def value(u, h, e):
     return F ** (1 / m) - 1.0, F ** (1 / m - 1) * dF / m
 
 
-def at(u, h, e, quadric):
-    """S and dS/du of eq. 2 (a quadric) or the normalised eq. 1 at u (3,)."""
-    return value(u, h, np.ones(3) if quadric else e)
-
-
 def slope(N, U, lam, h, e):
     """dF/dlambda and d2F/dlambda2 along N + lambda U, divided by the largest term's factor."""
     s, v = (N + lam * U) / h, U / h

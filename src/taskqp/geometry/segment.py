@@ -349,19 +349,6 @@ def _pairs(a, b, center, rotation, aligned, H, W, expo, quadric, bisection_steps
 
 
 @kernel
-def _at(u0, u1, u2, h, w, e, quadric, u, g):
-    """S and dS/du (g0, g1, g2) at the obstacle-frame point (u0, u1, u2) for inflated
-    semi-axes h (3,), w = 1 / h^2 and exponents e (3,): eq. 2 for a quadric, else eq. 1
-    (normalised, :func:`_value`; u, g (3,) its scratch space)."""
-    if quadric:
-        S = w[0] * u0 * u0 + w[1] * u1 * u1 + w[2] * u2 * u2 - 1.0
-        return S, 2.0 * w[0] * u0, 2.0 * w[1] * u1, 2.0 * w[2] * u2
-    u[0], u[1], u[2] = u0, u1, u2
-    S = _value(u, h, e, g)
-    return S, g[0], g[1], g[2]
-
-
-@kernel
 def _along(a, b, center, rotation, aligned, H, W, expo, quadric, pairs, lams):
     """S (k, n), point (k, n, 3) and dS/dx (k, n, 3) at a + lam (b - a) for each pair
     (flat index link * O + obstacle) and each lam of lams (n,)."""
@@ -384,7 +371,14 @@ def _along(a, b, center, rotation, aligned, H, W, expo, quadric, pairs, lams):
             u0, u1, u2 = p0 - center[o, 0], p1 - center[o, 1], p2 - center[o, 2]
             if not aligned[o]:
                 u0, u1, u2 = _local(R, u0, u1, u2)
-            S[m, j], g0, g1, g2 = _at(u0, u1, u2, H[li, o], W[li, o], expo[o], quadric[o], u, g)
+            if quadric[o]:  # eq. 2 in scalars
+                w0, w1, w2 = W[li, o, 0], W[li, o, 1], W[li, o, 2]
+                S[m, j] = w0 * u0 * u0 + w1 * u1 * u1 + w2 * u2 * u2 - 1.0
+                g0, g1, g2 = 2.0 * w0 * u0, 2.0 * w1 * u1, 2.0 * w2 * u2
+            else:  # eq. 1, normalised
+                u[0], u[1], u[2] = u0, u1, u2
+                S[m, j] = _value(u, H[li, o], expo[o], g)
+                g0, g1, g2 = g[0], g[1], g[2]
             if not aligned[o]:
                 g0, g1, g2 = _world(R, g0, g1, g2)
             grad[m, j, 0], grad[m, j, 1], grad[m, j, 2] = g0, g1, g2
@@ -407,8 +401,14 @@ def _points(x, center, rotation, aligned, h_link, w_link, expo, quadric
             u0, u1, u2 = x[p, 0] - center[o, 0], x[p, 1] - center[o, 1], x[p, 2] - center[o, 2]
             if not aligned[o]:
                 u0, u1, u2 = _local(R, u0, u1, u2)
-            S[p, o], g0, g1, g2 = _at(u0, u1, u2, h_link[o], w_link[o], expo[o], quadric[o],
-                                      u, g)
+            if quadric[o]:  # eq. 2 in scalars
+                w0, w1, w2 = w_link[o, 0], w_link[o, 1], w_link[o, 2]
+                S[p, o] = w0 * u0 * u0 + w1 * u1 * u1 + w2 * u2 * u2 - 1.0
+                g0, g1, g2 = 2.0 * w0 * u0, 2.0 * w1 * u1, 2.0 * w2 * u2
+            else:  # eq. 1, normalised
+                u[0], u[1], u[2] = u0, u1, u2
+                S[p, o] = _value(u, h_link[o], expo[o], g)
+                g0, g1, g2 = g[0], g[1], g[2]
             if not aligned[o]:
                 g0, g1, g2 = _world(R, g0, g1, g2)
             grad[p, o, 0], grad[p, o, 1], grad[p, o, 2] = g0, g1, g2
