@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import platform
 import sys
 import time
@@ -155,28 +156,32 @@ def scattered(sc: taskqp.Scenario, n: int, seed: int = 0) -> list:
 
 
 def case_scaling(sc: taskqp.Scenario, reps: int, counts: list[int]) -> list[dict]:
-    """The default stack among 1 ... 1000 obstacles, beside the paper's 3, interleaved."""
+    """The default stack among 1 ... 1000 obstacles, beside the paper's 3, interleaved; the
+    largest count also with the broad phase off (every pair searched)."""
     import dataclasses
 
-    scenes = {3: sc} | {n: dataclasses.replace(sc, obstacles=scattered(sc, n),
-                                               name=f"{n} obstacles") for n in counts}
-    times: dict[int, list[np.ndarray]] = {n: [] for n in scenes}
-    dist: dict[int, list[np.ndarray]] = {n: [] for n in scenes}
+    scenes = {(3, None): sc} | {(n, None): dataclasses.replace(
+        sc, obstacles=scattered(sc, n), name=f"{n} obstacles") for n in counts}
+    scenes[(counts[-1], math.inf)] = scenes[(counts[-1], None)]
+    times: dict[tuple, list[np.ndarray]] = {k: [] for k in scenes}
+    dist: dict[tuple, list[np.ndarray]] = {k: [] for k in scenes}
     for _ in range(reps):
-        for n, s in scenes.items():
-            b = run_instrumented(s, taskqp.load_stack("qp", s))
-            times[n].append(b.total)
-            dist[n].append(b.distances)
+        for key, s in scenes.items():
+            b = run_instrumented(s, taskqp.load_stack("qp", s), reach=key[1])
+            times[key].append(b.total)
+            dist[key].append(b.distances)
     rows = []
-    base = float(np.median(np.concatenate(times[3])))
-    for n in [*counts, 3]:
-        t = np.concatenate(times[n])
+    base = float(np.median(np.concatenate(times[(3, None)])))
+    for key in [*[(n, None) for n in counts], (counts[-1], math.inf), (3, None)]:
+        n, t = key[0], np.concatenate(times[key])
         rows.append({"obstacles": n, "cycle_us": stats_us(t),
-                     "distances_us": stats_us(np.concatenate(dist[n])),
+                     "distances_us": stats_us(np.concatenate(dist[key])),
                      "ratio_to_paper_scene": float(np.median(t)) / base} |
-                    ({"paper_scene": True} if n == 3 else {}))
+                    ({"paper_scene": True} if key == (3, None) else {}) |
+                    ({"broad_phase": False} if key[1] is not None else {}))
         if n != 3:
-            log(f"  {n} obstacles: median {rows[-1]['cycle_us']['median']:.1f} us")
+            off = " (broad phase off)" if key[1] is not None else ""
+            log(f"  {n} obstacles{off}: median {rows[-1]['cycle_us']['median']:.1f} us")
     return rows
 
 
@@ -334,8 +339,9 @@ def markdown(res: dict) -> str:
                    f"{r['max_violation_proxsuite']:.1e} / {r['max_violation_daqp']:.1e} |")
     out += ["", "| obstacles | cycle median [us] | p99 [us] | distances median [us] | "
             "x paper scene (3, same run) |", "|---|---|---|---|---|"]
-    for r in sorted(res["scaling"], key=lambda r: r["obstacles"]):
-        out.append(f"| {r['obstacles']} | {r['cycle_us']['median']:.1f} | "
+    for r in sorted(res["scaling"], key=lambda r: (r["obstacles"], "broad_phase" in r)):
+        off = ", broad phase off" if "broad_phase" in r else ""
+        out.append(f"| {r['obstacles']}{off} | {r['cycle_us']['median']:.1f} | "
                    f"{r['cycle_us']['p99']:.1f} | {r['distances_us']['median']:.1f} | "
                    f"{r['ratio_to_paper_scene']:.2f} |")
     if "panda" in res:

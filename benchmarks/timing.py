@@ -122,15 +122,17 @@ class Breakdown:
         return self.kinematics + self.distances + self.assembly + self.solve
 
 
-def instrumented_controller(sc: taskqp.Scenario, stack: taskqp.Stack, acc: Clock
-                            ) -> taskqp.Controller:
+def instrumented_controller(sc: taskqp.Scenario, stack: taskqp.Stack, acc: Clock,
+                            reach: float | None = None) -> taskqp.Controller:
     """A Controller of the same stack whose tasks, constraints, kinematics and distances
-    report their time to ``acc``."""
+    report their time to ``acc``; ``reach`` overrides the stack's broad phase (inf: off)."""
     levels = [[TimedTask(t, acc) for t in lv] for lv in stack.levels]
     cons = [timed_constraint(c, acc) for c in stack.constraints]
     timed = dataclasses.replace(stack, levels=levels, constraints=cons)
     ctrl = taskqp.Controller(timed, sc.robot, taskqp.World(sc.obstacles), sc.dt)
     st = ctrl.state
+    # the bare stack's broad phase (the wrappers, written outside the stack, would say inf)
+    st.reach = stack.pair_reach() if reach is None else reach
     st._kinematics = _timed_stage(st._kinematics, acc, "kin")  # type: ignore[method-assign]
     st.field.evaluate = _timed_stage(st.field.evaluate, acc, "dis")  # type: ignore[method-assign]
     st.field.at_points = _timed_stage(st.field.at_points, acc, "dis")  # type: ignore[method-assign]
@@ -139,14 +141,14 @@ def instrumented_controller(sc: taskqp.Scenario, stack: taskqp.Stack, acc: Clock
     return ctrl
 
 
-def run_instrumented(sc: taskqp.Scenario, stack: taskqp.Stack, keep_states: bool = False
-                     ) -> Breakdown:
+def run_instrumented(sc: taskqp.Scenario, stack: taskqp.Stack, keep_states: bool = False,
+                     reach: float | None = None) -> Breakdown:
     """The simulate() loop (Controller.step, then integrate) with each step split into
     kinematics, distances, task and constraint evaluation (= assembly), and the rest (the
     controller's own work, the solver and the output guard = solve)."""
     T, dt = sc.steps, sc.dt
     acc = Clock()
-    ctrl = instrumented_controller(sc, stack, acc)
+    ctrl = instrumented_controller(sc, stack, acc, reach)
     kin, dis, asm, sol = (np.zeros(T) for _ in range(4))
     q = sc.q0.copy()
     model = sc.robot.model

@@ -51,7 +51,8 @@ class StepResult(NamedTuple):
         levels: the status of each priority level, highest first.
         active: names of the constraints that bind at the command.
         S_min: (O,) the smallest pseudo-distance of the arm to each obstacle (eq. 9), in the
-            world's order.
+            world's order: exact below the stack's ``pair_reach()``; beyond it a lower bound
+            (the broad phase's; for spheres the same value to rounding).
         x_ee: (3,) end-effector position [m]; x_d: (3,) the target position [m].
         repulsion: (3,) the repulsive adjustment Delta x_adj of this cycle [m/s] (zero when
             the stack has no repulsive field or it did not act).
@@ -131,7 +132,7 @@ class Controller:
         if not isinstance(world, World):
             raise ConfigError("world", world, "a taskqp.World")
         self.stack, self.robot, self.world, self.dt = stack, robot, world, float(dt)
-        self.state = CycleState(robot, world, dt, read_only=strict)
+        self.state = CycleState(robot, world, dt, read_only=strict, reach=stack.pair_reach())
         self.mode = stack.mode_controller()
         self.guard = stack.guard
         self._fields = [c for c in stack.components() if isinstance(c, DynamicRepulsion)]

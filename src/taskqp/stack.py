@@ -206,6 +206,21 @@ class Stack:
                  if (z := getattr(c, "activation_zone", None)) is not None]
         return max(zones) if zones else None
 
+    def pair_reach(self) -> float:
+        """The S below which the link x obstacle pairs are evaluated exactly each cycle (the
+        broad phase bounds the rest, :class:`~taskqp.geometry.PairField`): the largest
+        ``pair_reach`` of the tasks and constraints and the :meth:`activation_zone`, so that
+        whatever acts, and the metrics' warning zone, reads exact values. inf (every pair
+        exact) when a task or constraint written outside taskqp does not say how far it
+        reads (its base's default), or when nothing in the stack has a zone."""
+        reaches = [float(c.pair_reach) for c in self.components()
+                   if isinstance(c, (Task, Constraint))]
+        zone = self.activation_zone()
+        if zone is not None:
+            reaches.append(zone)
+        reach = max(reaches, default=-math.inf)
+        return math.inf if reach == -math.inf else reach
+
     def set_activation_zone(self, zone: float) -> Stack:
         """Set every component's zone (``PseudoDistance.activation``,
         ``DynamicRepulsion.threshold``, ``LinkAvoidance.threshold``) to ``zone``."""

@@ -15,6 +15,7 @@ arguments, and the loop must never compile.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any, TypeVar
 
@@ -58,10 +59,12 @@ class CycleState:
         and each box constraint's own, this and the previous cycle).
     """
 
-    def __init__(self, robot: RobotModel, world: World, dt: float, read_only: bool = False
-                 ) -> None:
+    def __init__(self, robot: RobotModel, world: World, dt: float, read_only: bool = False,
+                 reach: float = math.inf) -> None:
         self.robot = robot
         self.read_only = read_only
+        #: pairs that cannot come below this S are bounded, not searched (Stack.pair_reach)
+        self.reach = float(reach)
         self.world = world
         self.dt = float(dt)
         self.field = PairField(world, robot.radii)
@@ -98,6 +101,7 @@ class CycleState:
         self._last_q = np.zeros(robot.nq)
         self._last_t = 0.0
         self._last_S = np.zeros((0, 0))  # (L, O) of the previous cycle, if _has_last
+        self._bounded = np.zeros((0, 0), dtype=np.bool_)  # (L, O) the pairs it only bounded
         self._has_last = False
         self._no_boxes = np.zeros((0, robot.nv))
         self._boxes = (self._no_boxes, self._no_boxes)  # each constraint's box, this cycle
@@ -191,6 +195,11 @@ class CycleState:
             if self._last_S.shape != S.shape:
                 self._last_S = np.empty_like(S)
             self._last_S[:] = S
+            if self._pairs.skipped:  # a bound is no S to measure a step's miss on
+                if self._bounded.shape != S.shape:
+                    self._bounded = np.empty(S.shape, dtype=np.bool_)
+                np.logical_not(self._pairs.exact, out=self._bounded)
+                np.putmask(self._last_S, self._bounded, np.inf)
 
     def forget(self) -> None:
         """Forget the previous cycle (a new run)."""
@@ -330,9 +339,9 @@ class CycleState:
     def pairs(self) -> PairState:
         """Every link x obstacle pair: S, lambda*, closest point, grad S (eqs. 4-9)."""
         if self._pairs is None:
-            p = self.field.evaluate(self.a, self.b)
+            p = self.field.evaluate(self.a, self.b, self.reach)
             if self.read_only:
-                _freeze(p.S, p.lam, p.point, p.grad, p.S_min)
+                _freeze(p.S, p.lam, p.point, p.grad, p.S_min, p.exact)
             self._pairs = p
         return self._pairs
 
@@ -364,10 +373,10 @@ class CycleState:
 
     @property
     def last_step(self) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
-        """(S_last (L, O), dq (nv,), elapsed [s]): every pair's S in the previous cycle, the
-        joint step taken since (q - q_last, [rad]) and the time since; S_last is (0, 0) when
-        there was no previous cycle with pairs (the first cycle, after a reset, or when the
-        world's obstacles changed)."""
+        """(S_last (L, O), dq (nv,), elapsed [s]): every pair's S in the previous cycle (inf
+        where the broad phase bounded it), the joint step taken since (q - q_last, [rad]) and
+        the time since; S_last is (0, 0) when there was no previous cycle with pairs (the
+        first cycle, after a reset, or when the world's obstacles changed)."""
         S = self._last_S
         if (not self._has_last or S.shape != (self.n_links, self.n_obstacles)
                 or self._t <= self._last_t):

@@ -62,18 +62,34 @@ def test_value_slope_minimiser_local_world(seed):
     close(twins.value(N + got * U, h, e)[0], twins.value(N + want * U, h, e)[0])
     close(got, want, 1e-6)
     R = Rotation.random(random_state=seed % 2**31).as_matrix()
-    close(segment._local(R, *u), R.T @ u)
-    close(segment._world(R, *u), R @ u)
+    close(segment._local(R[None], 0, *u), R.T @ u)
+    close(segment._world(R[None], 0, *u), R @ u)
+    d, rho, p = float(rng.uniform(0, 3)), float(rng.uniform(0.01, 1)), float(rng.uniform(0, 2))
+    close(segment._ball_bound(d, rho, p), twins.ball_bound(d, rho, p))
+    close(segment._ball_bound(d, rho, 2.0), twins.ball_bound(d, rho, 2.0))
+
+
+def _balls(H, expo, quadric):
+    """The broad phase's ball radii (L, O) and powers (O,), as PairField makes them."""
+    ball = np.where(quadric[None, :], H.max(axis=2), np.linalg.norm(H, axis=2))
+    e = np.where(quadric[:, None], 1.0, expo)
+    return ball, 2.0 * e.min(axis=1) / e.max(axis=1)
 
 
 @EX
-@given(seed=seeds, n_obs=st.integers(0, 4), L=st.integers(1, 5))
-def test_pairs(seed, n_obs, L):
+@given(seed=seeds, n_obs=st.integers(0, 4), L=st.integers(1, 5),
+       reach=st.sampled_from([np.inf, -0.5, 0.0, 0.5, 3.0, 20.0]))
+def test_pairs(seed, n_obs, L, reach):
     rng = np.random.default_rng(seed)
     a, b = rng.uniform(-0.6, 0.6, (L, 3)), rng.uniform(-0.6, 0.6, (L, 3))
     center, rotation, aligned, H, expo, quadric = _obstacles(rng, n_obs, L)
-    got = segment._pairs(a, b, center, rotation, aligned, H, 1.0 / H**2, expo, quadric, 20, 5)
-    want = twins.pairs(a, b, center, rotation, H, expo, quadric, 20, 5)
+    center *= rng.uniform(1, 4)  # some far enough to be skipped
+    ball, power = _balls(H, expo, quadric)
+    got = segment._pairs(a, b, center, rotation, aligned, H, 1.0 / H**2, expo, quadric, 20, 5,
+                         reach, ball, power)
+    want = twins.pairs(a, b, center, rotation, H, expo, quadric, 20, 5, reach)
+    close(got[5], want[5])
+    assert got[6] == want[6]
     # S at the minimiser is flat in lambda: tight. lambda carries the Newton iteration's last
     # rounding, and grad S is steep in it for high exponents, so the point and the gradient
     # are held to the twin's formulas at the kernel's own lambda
@@ -82,6 +98,8 @@ def test_pairs(seed, n_obs, L):
     close(got[4], want[4], 1e-9)
     for li in range(L):
         for o in range(n_obs):
+            if not got[5][li, o]:
+                continue  # bounded: S, lambda, point and gradient compared above
             t = got[1][li, o]
             p = a[li] + t * (b[li] - a[li])
             close(got[2][li, o], p, 1e-9)
@@ -583,7 +601,8 @@ def test_brake_speed(a, room, dt):
 
 TESTED = {
     "segment._value", "segment._slope", "segment._minimiser", "segment._local",
-    "segment._world", "segment._pairs", "segment._points", "state._points_and_jacobians",
+    "segment._world", "segment._ball_bound", "segment._pairs", "segment._points",
+    "state._points_and_jacobians",
     "tracking._feedback", "repulsion._field", "repulsion._adjustment", "pseudo_distance._barriers",
     "pseudo_distance._rows", "joint_velocity_limit._velocity_box",
     "joint_position_limit._position_box", "joint_acceleration_limit._acceleration_box",

@@ -51,7 +51,41 @@ def minimiser(N, U, h, e, bisection_steps, newton_steps):
     return lam
 
 
-def pairs(a, b, center, rotation, H, expo, quadric, bisection_steps, newton_steps):
+def ball_bound(d, rho, p):
+    """S >= (d / rho)^p - 1 beyond the ball rho, (d / rho)^2 - 1 inside it."""
+    x = d / rho
+    return x * x - 1.0 if x < 1.0 else x**p - 1.0
+
+
+def pairs(a, b, center, rotation, H, expo, quadric, bisection_steps, newton_steps,
+          reach=np.inf):
+    """S, lambda*, point, grad (eqs. 4-9), the minimum per obstacle, exact and the count
+    skipped: every pair searched, then those whose ball bound (at the box around all
+    segments, else at its own segment) is at least reach replaced by the bound."""
+    S, lam, point, grad = _searched(a, b, center, rotation, H, expo, quadric, bisection_steps,
+                                    newton_steps)
+    exact = np.ones(S.shape, bool)
+    if np.isfinite(reach) and len(a):
+        ends = np.concatenate([a, b])
+        lo, hi = ends.min(axis=0), ends.max(axis=0)
+        for o in range(center.shape[0]):
+            d_box = np.linalg.norm(np.maximum(0.0, np.maximum(lo - center[o], center[o] - hi)))
+            e = expo[o] if not quadric[o] else np.ones(3)
+            p = 2 * e.min() / e.max()
+            for li in range(len(a)):
+                rho = H[li, o].max() if quadric[o] else np.linalg.norm(H[li, o])
+                bound = ball_bound(d_box, rho, p)
+                if bound < reach:
+                    v = b[li] - a[li]
+                    t = np.clip((center[o] - a[li]) @ v / (v @ v), 0, 1) if v @ v > 0 else 0.0
+                    bound = ball_bound(np.linalg.norm(a[li] + t * v - center[o]), rho, p)
+                if bound >= reach:
+                    S[li, o], lam[li, o], exact[li, o] = bound, 0.0, False
+                    point[li, o], grad[li, o] = a[li], 0.0
+    return S, lam, point, grad, S.min(axis=0, initial=np.inf), exact, int((~exact).sum())
+
+
+def _searched(a, b, center, rotation, H, expo, quadric, bisection_steps, newton_steps):
     """S, lambda*, point, grad (eqs. 4-9) for every pair."""
     L, n_obs = a.shape[0], center.shape[0]
     S, lam = np.empty((L, n_obs)), np.empty((L, n_obs))
@@ -73,7 +107,7 @@ def pairs(a, b, center, rotation, H, expo, quadric, bisection_steps, newton_step
             lam[li, o] = t
             point[li, o] = R @ u + center[o]
             grad[li, o] = R @ g
-    return S, lam, point, grad, S.min(axis=0, initial=np.inf)
+    return S, lam, point, grad
 
 
 def points(x, center, rotation, h_link, expo):

@@ -12,6 +12,7 @@ barrier may shrink by at most the fraction gamma a cycle and never becomes negat
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from typing import TYPE_CHECKING
 
@@ -36,6 +37,11 @@ class Constraint(ABC):  # noqa: B024 (a constraint overrides rows(), box() or bo
     #: how hard this constraint's rows resist when the ladder softens level 1: their slack's
     #: weight, relative to the others' (the robot's own links give way last: SelfCollision)
     soften_weight: float = 1.0
+    #: the S up to which this constraint reads ``state.pairs`` exactly: pairs that cannot come
+    #: below the largest such S in a stack are bounded, not searched (the broad phase,
+    #: :class:`~taskqp.geometry.PairField`). inf, the default, for one written outside taskqp:
+    #: every pair exact; -inf for one that never reads the pairs.
+    pair_reach: float = math.inf
 
     def rows(self, state: CycleState) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """(G (k, nv), h (k,)): G q_dot <= h."""

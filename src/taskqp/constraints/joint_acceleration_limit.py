@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -36,6 +37,7 @@ class JointAccelerationLimits(Constraint):
     a_max: float | ArrayLike | str = 10.0
 
     trusted = True
+    pair_reach = -math.inf  # never reads state.pairs
 
     def __post_init__(self) -> None:
         accelerations("JointAccelerationLimits.a_max", self.a_max)

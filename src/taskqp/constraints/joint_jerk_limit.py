@@ -63,6 +63,7 @@ class JointJerkLimits(Constraint):
     share: float = 0.5
 
     trusted = True
+    pair_reach = -math.inf  # never reads state.pairs
     yields = True
 
     def __post_init__(self) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -53,6 +54,7 @@ class JointPositionLimits(Barrier):
     tolerance: float = 0.0
     braking_share: float = 0.7
     trusted = True
+    pair_reach = -math.inf  # never reads state.pairs
     rows = Constraint.rows  # the barrier rows are a box: see box()
 
     def __post_init__(self) -> None:

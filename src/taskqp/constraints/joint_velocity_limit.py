@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -27,6 +28,7 @@ class JointVelocityLimits(Constraint):
     scale: float = 1.0
 
     trusted = True
+    pair_reach = -math.inf  # never reads state.pairs
 
     def __post_init__(self) -> None:
         real("JointVelocityLimits.scale", self.scale, "a fraction in (0, 1]", gt=0.0, le=1.0)

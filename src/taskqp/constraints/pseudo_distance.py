@@ -148,6 +148,11 @@ class PseudoDistance(Barrier):
         """The S below which pairs get a row."""
         return float(self.activation)
 
+    @property
+    def pair_reach(self) -> float:  # type: ignore[override]
+        """Pairs are read up to the activation (the points' zone is below it)."""
+        return float(self.activation)
+
     def _rates(self, state: CycleState) -> NDArray[np.float64]:
         return state.pair_rates if self.moving else state.zero_rates()
 

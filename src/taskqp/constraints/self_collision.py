@@ -19,6 +19,7 @@ with the arm, so there is no dh/dt. Capsules are fitted around the links' collis
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -56,6 +57,7 @@ class SelfCollision(Barrier):
     braking: bool = True
     braking_share: float = 0.4
     trusted = True
+    pair_reach = -math.inf  # never reads state.pairs
     # when level 1 must be softened (an obstacle faster than the arm), the robot's own links
     # give way last: an obstacle's contact may be unavoidable, folding into itself is not
     soften_weight = 1000.0

@@ -14,10 +14,22 @@ S = F^(1/e_max) - 1 (geometry.hyperquadric) has the same one.
 The closest point's gradient ``grad`` is dS/dx there; by the envelope theorem the derivative of
 the segment minimum with respect to the joints is grad^T J_p, with J_p the Jacobian of the
 material point at lambda* (lambda* held fixed).
+
+Broad phase (``reach``): a pair that cannot have S below ``reach`` is not searched. The set
+S <= s of an inflated shape lies in a ball about its centre: radius h_max sqrt(1 + s) for a
+quadric (S = sum u_i^2 / h_i^2 - 1 >= |u|^2 / h_max^2 - 1), |h| (1 + s)^(k/2) for exponents
+e_i with k = e_max / e_min (each term of F is at most F = (1 + S)^e_max, so
+|u_i| <= h_i (1 + s)^(e_max / (2 e_i)); for s < 0 the power is at most 1/2). A point at distance
+d from the centre therefore has S >= (d / rho)^p - 1 with rho that ball's radius at s = 0 and
+p = 2 / k (p = 2 where d < rho). The bound is taken first at the distance from the centre to
+the box around every segment, once per obstacle, then at the distance to the pair's own
+segment; a pair whose bound is at least ``reach`` gets that bound as its S, its lambda* 0,
+its point A_i, a zero gradient and ``exact`` False (docs/benchmarks.md, "Broad phase").
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
@@ -51,6 +63,11 @@ class PairState:
         point: (L, O, 3) the minimising point q_c in the world frame [m].
         grad: (L, O, 3) dS/dx at that point [1/m].
         S_min: (O,) the minimum over links of S (eq. 9).
+        exact: (L, O) False where the broad phase skipped the pair: its S is then a lower
+            bound at or above the evaluation's ``reach`` (module docstring), its gradient 0.
+        skipped: how many pairs the broad phase skipped.
+
+    Every S below the evaluation's ``reach`` is exact, and so is every S_min below it.
     """
 
     S: NDArray[np.float64]
@@ -58,6 +75,8 @@ class PairState:
     point: NDArray[np.float64]
     grad: NDArray[np.float64]
     S_min: NDArray[np.float64]
+    exact: NDArray[np.bool_]
+    skipped: int
 
 
 class PairField:
@@ -90,6 +109,11 @@ class PairField:
             self.quadric = np.array([o.is_quadric for o in shapes])
         self.H = np.ascontiguousarray(self.H, dtype=np.float64)  # (L, O, 3) for the kernels
         self.W = 1.0 / self.H**2  # (L, O, 3): the quadric weights of eq. 2
+        # the broad phase's balls (module docstring): radius rho (L, O) [m] of the ball that
+        # holds S <= 0, and the power p (O,) of S >= (d / rho)^p - 1 beyond it
+        self.ball = np.where(self.quadric[None, :], self.H.max(axis=2),
+                             np.linalg.norm(self.H, axis=2))
+        self.power = 2.0 * self.expo.min(axis=1) / self.expo.max(axis=1)
         self._bounds: dict[tuple[str, float], NDArray[np.float64]] = {}
 
     # -- margins --------------------------------------------------------------------------
@@ -150,14 +174,17 @@ class PairField:
         return out
 
     # -- evaluation -----------------------------------------------------------------------
-    def evaluate(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> PairState:
-        """All L x O pairs for segments a (L, 3) -> b (L, 3) [m], at the world's poses."""
+    def evaluate(self, a: NDArray[np.float64], b: NDArray[np.float64],
+                 reach: float = math.inf) -> PairState:
+        """All L x O pairs for segments a (L, 3) -> b (L, 3) [m], at the world's poses; a
+        pair that cannot come below ``reach`` in S is bounded, not searched (module
+        docstring; inf: every pair searched)."""
         w = self.world
-        S, lam, point, grad, S_min = _pairs(
+        S, lam, point, grad, S_min, exact, skipped = _pairs(
             np.ascontiguousarray(a, dtype=np.float64), np.ascontiguousarray(b, dtype=np.float64),
             w.center, w.rotation, w.aligned, self.H, self.W, self.expo, self.quadric,
-            BISECTION_STEPS, NEWTON_STEPS)
-        return PairState(S, lam, point, grad, S_min)
+            BISECTION_STEPS, NEWTON_STEPS, float(reach), self.ball, self.power)
+        return PairState(S, lam, point, grad, S_min, exact, skipped)
 
     def along(self, a: NDArray[np.float64], b: NDArray[np.float64],
               pairs: NDArray[np.int64], lams: NDArray[np.float64]
@@ -276,76 +303,118 @@ def _minimiser(N, U, h, e, bisection_steps, newton_steps):
 
 
 @kernel
-def _local(R, x, y, z):
-    """R^T (x, y, z): a world vector in the obstacle frame."""
-    return (R[0, 0] * x + R[1, 0] * y + R[2, 0] * z,
-            R[0, 1] * x + R[1, 1] * y + R[2, 1] * z,
-            R[0, 2] * x + R[1, 2] * y + R[2, 2] * z)
+def _local(R, o, x, y, z):
+    """R[o]^T (x, y, z): a world vector in obstacle o's frame (R (O, 3, 3))."""
+    return (R[o, 0, 0] * x + R[o, 1, 0] * y + R[o, 2, 0] * z,
+            R[o, 0, 1] * x + R[o, 1, 1] * y + R[o, 2, 1] * z,
+            R[o, 0, 2] * x + R[o, 1, 2] * y + R[o, 2, 2] * z)
 
 
 @kernel
-def _world(R, x, y, z):
-    """R (x, y, z): an obstacle-frame vector in the world frame."""
-    return (R[0, 0] * x + R[0, 1] * y + R[0, 2] * z,
-            R[1, 0] * x + R[1, 1] * y + R[1, 2] * z,
-            R[2, 0] * x + R[2, 1] * y + R[2, 2] * z)
+def _world(R, o, x, y, z):
+    """R[o] (x, y, z): a vector in obstacle o's frame in the world frame (R (O, 3, 3))."""
+    return (R[o, 0, 0] * x + R[o, 0, 1] * y + R[o, 0, 2] * z,
+            R[o, 1, 0] * x + R[o, 1, 1] * y + R[o, 1, 2] * z,
+            R[o, 2, 0] * x + R[o, 2, 1] * y + R[o, 2, 2] * z)
 
 
 @kernel
-def _pairs(a, b, center, rotation, aligned, H, W, expo, quadric, bisection_steps, newton_steps
-           ):
-    """S (L, O), lambda* (L, O), closest point (L, O, 3), dS/dx there (L, O, 3) and the
-    minimum over links (O,). W (L, O, 3) = 1 / H^2; aligned (O,): the obstacle's frame is the
-    world's."""
+def _ball_bound(d, rho, p):
+    """The lower bound on S at distance d [m] from an obstacle's centre whose S <= 0 lies in
+    the ball of radius rho [m], p = 2 e_min / e_max (module docstring)."""
+    x = d / rho
+    if x < 1.0 or p == 2.0:
+        return x * x - 1.0
+    return x**p - 1.0
+
+
+@kernel
+def _pairs(a, b, center, rotation, aligned, H, W, expo, quadric, bisection_steps, newton_steps,
+           reach, ball, power):
+    """S (L, O), lambda* (L, O), closest point (L, O, 3), dS/dx there (L, O, 3), the minimum
+    over links (O,), exact (L, O) and the number of pairs skipped. W (L, O, 3) = 1 / H^2;
+    aligned (O,): the obstacle's frame is the world's; pairs whose bound at the balls
+    ball (L, O), power (O,) is at least reach are bounded, not searched (module docstring).
+    Links outer, obstacles inner: every output row is written in order."""
     L, n_obs = a.shape[0], center.shape[0]
     S = np.empty((L, n_obs))
     lam = np.empty((L, n_obs))
     point = np.empty((L, n_obs, 3))
     grad = np.empty((L, n_obs, 3))
+    exact = np.ones((L, n_obs), dtype=np.bool_)
+    S_min = np.full(n_obs, np.inf)
+    skipped = 0
     N = np.empty(3)
     U = np.empty(3)
     u = np.empty(3)
     g = np.empty(3)
-    for o in range(n_obs):
-        R = rotation[o]
-        c0, c1, c2 = center[o, 0], center[o, 1], center[o, 2]
+    broad = reach < np.inf and L > 0
+    d_box = np.zeros(n_obs)  # each centre's distance to the box around every segment [m]
+    if broad:
+        lo0, lo1, lo2 = np.inf, np.inf, np.inf
+        hi0, hi1, hi2 = -np.inf, -np.inf, -np.inf
         for li in range(L):
+            lo0, hi0 = min(lo0, a[li, 0], b[li, 0]), max(hi0, a[li, 0], b[li, 0])
+            lo1, hi1 = min(lo1, a[li, 1], b[li, 1]), max(hi1, a[li, 1], b[li, 1])
+            lo2, hi2 = min(lo2, a[li, 2], b[li, 2]), max(hi2, a[li, 2], b[li, 2])
+        for o in range(n_obs):
+            e0 = max(lo0 - center[o, 0], 0.0, center[o, 0] - hi0)
+            e1 = max(lo1 - center[o, 1], 0.0, center[o, 1] - hi1)
+            e2 = max(lo2 - center[o, 2], 0.0, center[o, 2] - hi2)
+            d_box[o] = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+    for li in range(L):
+        a0, a1, a2 = a[li, 0], a[li, 1], a[li, 2]
+        v0, v1, v2 = b[li, 0] - a0, b[li, 1] - a1, b[li, 2] - a2  # B - A, world frame
+        vv = v0 * v0 + v1 * v1 + v2 * v2
+        for o in range(n_obs):
+            c0, c1, c2 = center[o, 0], center[o, 1], center[o, 2]
+            n0, n1, n2 = a0 - c0, a1 - c1, a2 - c2  # A - c, world frame
+            if broad:
+                bound = _ball_bound(d_box[o], ball[li, o], power[o])
+                if bound < reach:  # then at the pair's own segment
+                    t = -(n0 * v0 + n1 * v1 + n2 * v2) / vv if vv > 0.0 else 0.0
+                    t = min(max(t, 0.0), 1.0)
+                    e0, e1, e2 = n0 + t * v0, n1 + t * v1, n2 + t * v2
+                    bound = _ball_bound(np.sqrt(e0 * e0 + e1 * e1 + e2 * e2), ball[li, o],
+                                        power[o])
+                if bound >= reach:
+                    S[li, o], lam[li, o], exact[li, o] = bound, 0.0, False
+                    point[li, o, 0], point[li, o, 1], point[li, o, 2] = a0, a1, a2
+                    grad[li, o, 0], grad[li, o, 1], grad[li, o, 2] = 0.0, 0.0, 0.0
+                    S_min[o] = min(S_min[o], bound)
+                    skipped += 1
+                    continue
             # eq. 4 in the obstacle frame: N = R^T (A - c), U = R^T (B - A)
-            n0, n1, n2 = a[li, 0] - c0, a[li, 1] - c1, a[li, 2] - c2
-            v0, v1, v2 = b[li, 0] - a[li, 0], b[li, 1] - a[li, 1], b[li, 2] - a[li, 2]
+            u0, u1, u2 = v0, v1, v2
             if not aligned[o]:
-                n0, n1, n2 = _local(R, n0, n1, n2)
-                v0, v1, v2 = _local(R, v0, v1, v2)
+                n0, n1, n2 = _local(rotation, o, n0, n1, n2)
+                u0, u1, u2 = _local(rotation, o, v0, v1, v2)
             if quadric[o]:  # closed form (eqs. 5-8) and eq. 2, in scalars
                 w0, w1, w2 = W[li, o, 0], W[li, o, 1], W[li, o, 2]
-                den = w0 * v0 * v0 + w1 * v1 * v1 + w2 * v2 * v2
-                t = -(w0 * v0 * n0 + w1 * v1 * n1 + w2 * v2 * n2) / den if den > 0.0 else 0.0
+                den = w0 * u0 * u0 + w1 * u1 * u1 + w2 * u2 * u2
+                t = -(w0 * u0 * n0 + w1 * u1 * n1 + w2 * u2 * n2) / den if den > 0.0 else 0.0
                 t = min(max(t, 0.0), 1.0)  # eqs. 6-8
-                u0, u1, u2 = n0 + t * v0, n1 + t * v1, n2 + t * v2
-                S[li, o] = w0 * u0 * u0 + w1 * u1 * u1 + w2 * u2 * u2 - 1.0
+                u0, u1, u2 = n0 + t * u0, n1 + t * u1, n2 + t * u2
+                Sp = w0 * u0 * u0 + w1 * u1 * u1 + w2 * u2 * u2 - 1.0
                 g0, g1, g2 = 2.0 * w0 * u0, 2.0 * w1 * u1, 2.0 * w2 * u2
             else:  # 1-D search along the segment, then eq. 1
                 N[0], N[1], N[2] = n0, n1, n2
-                U[0], U[1], U[2] = v0, v1, v2
+                U[0], U[1], U[2] = u0, u1, u2
                 h = H[li, o]
                 t = _minimiser(N, U, h, expo[o], bisection_steps, newton_steps)
-                u[0], u[1], u[2] = n0 + t * v0, n1 + t * v1, n2 + t * v2
-                S[li, o] = _value(u, h, expo[o], g)
+                u[0], u[1], u[2] = n0 + t * u0, n1 + t * u1, n2 + t * u2
+                Sp = _value(u, h, expo[o], g)
                 u0, u1, u2 = u[0], u[1], u[2]
                 g0, g1, g2 = g[0], g[1], g[2]
+            S[li, o] = Sp
+            S_min[o] = min(S_min[o], Sp)
             lam[li, o] = t
             if not aligned[o]:  # back to the world frame
-                u0, u1, u2 = _world(R, u0, u1, u2)
-                g0, g1, g2 = _world(R, g0, g1, g2)
+                u0, u1, u2 = _world(rotation, o, u0, u1, u2)
+                g0, g1, g2 = _world(rotation, o, g0, g1, g2)
             point[li, o, 0], point[li, o, 1], point[li, o, 2] = u0 + c0, u1 + c1, u2 + c2
             grad[li, o, 0], grad[li, o, 1], grad[li, o, 2] = g0, g1, g2
-    S_min = np.empty(n_obs)
-    for o in range(n_obs):
-        m = np.inf
-        for li in range(L):
-            m = min(m, S[li, o])
-        S_min[o] = m
-    return S, lam, point, grad, S_min
+    return S, lam, point, grad, S_min, exact, skipped
 
 
 @kernel
@@ -361,7 +430,6 @@ def _along(a, b, center, rotation, aligned, H, W, expo, quadric, pairs, lams):
     g = np.empty(3)
     for m in range(k):
         li, o = pairs[m] // n_obs, pairs[m] % n_obs
-        R = rotation[o]
         for j in range(n):
             t = lams[j]
             p0 = a[li, 0] + t * (b[li, 0] - a[li, 0])
@@ -370,7 +438,7 @@ def _along(a, b, center, rotation, aligned, H, W, expo, quadric, pairs, lams):
             point[m, j, 0], point[m, j, 1], point[m, j, 2] = p0, p1, p2
             u0, u1, u2 = p0 - center[o, 0], p1 - center[o, 1], p2 - center[o, 2]
             if not aligned[o]:
-                u0, u1, u2 = _local(R, u0, u1, u2)
+                u0, u1, u2 = _local(rotation, o, u0, u1, u2)
             if quadric[o]:  # eq. 2 in scalars
                 w0, w1, w2 = W[li, o, 0], W[li, o, 1], W[li, o, 2]
                 S[m, j] = w0 * u0 * u0 + w1 * u1 * u1 + w2 * u2 * u2 - 1.0
@@ -380,7 +448,7 @@ def _along(a, b, center, rotation, aligned, H, W, expo, quadric, pairs, lams):
                 S[m, j] = _value(u, H[li, o], expo[o], g)
                 g0, g1, g2 = g[0], g[1], g[2]
             if not aligned[o]:
-                g0, g1, g2 = _world(R, g0, g1, g2)
+                g0, g1, g2 = _world(rotation, o, g0, g1, g2)
             grad[m, j, 0], grad[m, j, 1], grad[m, j, 2] = g0, g1, g2
     return S, point, grad
 
@@ -396,11 +464,10 @@ def _points(x, center, rotation, aligned, h_link, w_link, expo, quadric
     u = np.empty(3)
     g = np.empty(3)
     for o in range(n_obs):
-        R = rotation[o]
         for p in range(P):
             u0, u1, u2 = x[p, 0] - center[o, 0], x[p, 1] - center[o, 1], x[p, 2] - center[o, 2]
             if not aligned[o]:
-                u0, u1, u2 = _local(R, u0, u1, u2)
+                u0, u1, u2 = _local(rotation, o, u0, u1, u2)
             if quadric[o]:  # eq. 2 in scalars
                 w0, w1, w2 = w_link[o, 0], w_link[o, 1], w_link[o, 2]
                 S[p, o] = w0 * u0 * u0 + w1 * u1 * u1 + w2 * u2 * u2 - 1.0
@@ -410,6 +477,6 @@ def _points(x, center, rotation, aligned, h_link, w_link, expo, quadric
                 S[p, o] = _value(u, h_link[o], expo[o], g)
                 g0, g1, g2 = g[0], g[1], g[2]
             if not aligned[o]:
-                g0, g1, g2 = _world(R, g0, g1, g2)
+                g0, g1, g2 = _world(rotation, o, g0, g1, g2)
             grad[p, o, 0], grad[p, o, 1], grad[p, o, 2] = g0, g1, g2
     return S, grad

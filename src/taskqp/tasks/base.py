@@ -17,6 +17,7 @@ shipped or written by a user, to ``compute_jacobian`` = d ``compute_error`` / dq
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -67,6 +68,11 @@ class Task(ABC):
     #: the shipped tasks, whose outputs are the core's own arrays, skip it (except in a
     #: ``Controller(strict=True)``)
     trusted: bool = False
+    #: the S up to which this task reads ``state.pairs`` exactly: pairs that cannot come
+    #: below the largest such S in a stack are bounded, not searched (the broad phase,
+    #: :class:`~taskqp.geometry.PairField`). inf, the default, for one written outside taskqp:
+    #: every pair exact; -inf for one that never reads the pairs.
+    pair_reach: float = math.inf
 
     @abstractmethod
     def compute_error(self, state: CycleState) -> NDArray[np.float64] | None:

@@ -15,6 +15,7 @@ between cycles.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -66,6 +67,7 @@ class FramePoseTask(Task):
     orientation_gain: float = 10.0
     weight: float = 1.0
     trusted = True
+    pair_reach = -math.inf  # never reads state.pairs
 
     def __post_init__(self) -> None:
         if isinstance(self.target, str) and self.target != "initial":
@@ -116,6 +118,7 @@ class OrientationTask(Task):
     gain: float = 10.0
     weight: float = 1.0
     trusted = True
+    pair_reach = -math.inf  # never reads state.pairs
 
     def __post_init__(self) -> None:
         if isinstance(self.target, str):

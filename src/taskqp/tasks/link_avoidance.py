@@ -87,6 +87,12 @@ class LinkAvoidance(Task):
         """The S below which this task acts (coherent profile)."""
         return float(self.threshold)
 
+    @property
+    def pair_reach(self) -> float:  # type: ignore[override]
+        """The closest pair is read when it is below the threshold (coherent profile); the
+        printed profile acts beyond it, on the closest pair wherever it is (every pair)."""
+        return float(self.threshold) if self.profile == "tanh" else math.inf
+
     def _closest(self, state: CycleState) -> tuple[int, int, float] | None:
         """The closest pair (link, obstacle, S) when the task acts this cycle, else None."""
         li, oi, S = state.closest_pair()

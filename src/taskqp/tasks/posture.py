@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal
 
@@ -34,6 +35,7 @@ class Posture(Task):
     weight: float = 1.0
 
     trusted = True
+    pair_reach = -math.inf  # never reads state.pairs
 
     def __post_init__(self) -> None:
         self._robot: object = None  # what _q_ref, _scale and _A were computed for
@@ -94,6 +96,7 @@ class Damping(Task):
     weight: float = 1.0
     regularizer = True
     trusted = True
+    pair_reach = -math.inf  # never reads state.pairs
 
     def __post_init__(self) -> None:
         self._eye: NDArray[np.float64] | None = None

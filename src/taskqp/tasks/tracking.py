@@ -81,6 +81,7 @@ class Tracking(Task):
     max_feedback: float | None = None
     weight: float = 1.0
     trusted = True
+    pair_reach = -math.inf  # never reads state.pairs
 
     def __post_init__(self) -> None:
         if self.max_feedback is not None:
