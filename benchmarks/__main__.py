@@ -185,6 +185,38 @@ def case_scaling(sc: taskqp.Scenario, reps: int, counts: list[int]) -> list[dict
     return rows
 
 
+def case_broad_phase(sc: taskqp.Scenario, reps: int, n: int) -> dict:
+    """The default stack among obstacle 3 and n - 1 box-like hyperquadrics (exponents 3,
+    semi-axes 3 cm, rotated: their pairs take the 1-D search) where the scattered spheres of
+    case 4 are, with the broad phase and without (every pair searched), beside the paper's 3,
+    interleaved."""
+    import dataclasses
+
+    rng = np.random.default_rng(1)
+    boxes = [o if i == 0 else taskqp.Hyperquadric(
+        o.name, o.center, np.full(3, 0.03), np.full(3, 3.0),
+        pin.rpy.rpyToMatrix(*rng.uniform(-3.0, 3.0, 3)))
+        for i, o in enumerate(scattered(sc, n))]
+    scene = dataclasses.replace(sc, obstacles=boxes, name=f"{n} hyperquadrics")
+    runs = {"paper": (sc, None), "on": (scene, None), "off": (scene, math.inf)}
+    times: dict[str, list[np.ndarray]] = {k: [] for k in runs}
+    dist: dict[str, list[np.ndarray]] = {k: [] for k in runs}
+    for _ in range(reps):
+        for key, (s, reach) in runs.items():
+            b = run_instrumented(s, taskqp.load_stack("qp", s), reach=reach)
+            times[key].append(b.total)
+            dist[key].append(b.distances)
+    base = float(np.median(np.concatenate(times["paper"])))
+    out: dict = {"obstacles": n}
+    for key in runs:
+        t = np.concatenate(times[key])
+        out[key] = {"cycle_us": stats_us(t), "distances_us": stats_us(np.concatenate(dist[key])),
+                    "ratio_to_paper_scene": float(np.median(t)) / base}
+    log(f"  {n} hyperquadrics: x{out['on']['ratio_to_paper_scene']:.2f} the paper scene, "
+        f"x{out['off']['ratio_to_paper_scene']:.2f} with the broad phase off")
+    return out
+
+
 def case_panda(sc: taskqp.Scenario, reps: int, quick: bool) -> dict:
     """The default stack on the Panda among hyperquadrics (scenarios/panda_shelf.py: a box-like
     hyperquadric of exponents 3, whose pairs take the 1-D search, and an ellipsoid) beside
@@ -344,6 +376,17 @@ def markdown(res: dict) -> str:
         out.append(f"| {r['obstacles']}{off} | {r['cycle_us']['median']:.1f} | "
                    f"{r['cycle_us']['p99']:.1f} | {r['distances_us']['median']:.1f} | "
                    f"{r['ratio_to_paper_scene']:.2f} |")
+    if "broad_phase" in res:
+        bp = res["broad_phase"]
+        out += ["", f"| {bp['obstacles']} box-like hyperquadrics (default QP) | cycle median [us] "
+                "| p99 [us] | distances median [us] | x paper scene (3, same run) |",
+                "|---|---|---|---|---|"]
+        for key, label in (("on", "broad phase on (default)"), ("off", "broad phase off"),
+                           ("paper", "paper scene")):
+            r = bp[key]
+            out.append(f"| {label} | {r['cycle_us']['median']:.1f} | {r['cycle_us']['p99']:.1f} "
+                       f"| {r['distances_us']['median']:.1f} | "
+                       f"{r['ratio_to_paper_scene']:.2f} |")
     if "panda" in res:
         pa = res["panda"]
         out += ["", "| scene (default QP) | cycle median [us] | p99 [us] | distances median [us] |",
@@ -407,6 +450,8 @@ def main(argv: list[str] | None = None) -> int:
         log("case 3: skipped (pip install -e '.[bench]' installs pin-pink)")
     log("case 4: scaling with the number of obstacles")
     res["scaling"] = case_scaling(sc, reps, counts)
+    log("case 4b: the broad phase among box-like hyperquadrics")
+    res["broad_phase"] = case_broad_phase(sc, reps, 30 if args.quick else 300)
     log("case 6: the Panda among hyperquadrics beside the paper scene")
     res["panda"] = case_panda(sc, reps, args.quick)
     log("case 5: recording overhead")

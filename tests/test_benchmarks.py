@@ -28,6 +28,9 @@ def test_quick_benchmark_writes_every_case(tmp_path):
     assert res["solvers"]["level1"]["daqp_us"]["median"] > 0
     assert [row["obstacles"] for row in res["scaling"]] == [1, 10, 100, 100, 3]
     assert [row.get("broad_phase", True) for row in res["scaling"]] == [True] * 3 + [False, True]
+    bp = res["broad_phase"]
+    assert bp["obstacles"] == 30 and bp["on"]["cycle_us"]["median"] > 0
+    assert bp["off"]["distances_us"]["median"] > 0
     assert res["recording"]["with_s"] > 0 and res["recording"]["without_s"] > 0
     assert "| qp (daqp) |" in (tmp_path / "bench.md").read_text()
     assert not list(tmp_path.glob("*.rrd"))  # the recordings it made are cleaned up

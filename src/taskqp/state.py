@@ -410,9 +410,10 @@ class CycleState:
         return li, oi, float(S[li, oi])
 
     def ee_pseudo_distance(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """S (O,) and dS/dx (O, 3) at the end effector, inflated by the last link's radius."""
+        """S (O,) and dS/dx (O, 3) at the end effector, inflated by the last link's radius
+        (beyond the stack's reach, the broad phase's bound and a zero gradient)."""
         if self._ee_pd is None:
-            S, g = self.field.at_points(self.x_ee[None], self.n_links - 1)
+            S, g = self.field.at_points(self.x_ee[None], self.n_links - 1, self.reach)
             self._ee_pd = (S[0], g[0])
             if self.read_only:
                 _freeze(*self._ee_pd)

@@ -94,3 +94,21 @@ def test_far_obstacles_are_skipped_near_ones_searched():
     full = field.evaluate(a, b)
     assert 3.0 <= got.S_min[0] <= full.S_min[0]
     assert field.evaluate(a, b).skipped == 0
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(shapes, min_size=1, max_size=8),
+       st.lists(st.tuples(*[st.floats(-1.0, 1.0)] * 3), min_size=1, max_size=4),
+       st.floats(0.0, 0.1), reaches)
+def test_points_bounded_only_beyond_the_reach(obstacles, xs, radius, reach):
+    """The end effector's pseudo-distances (PairField.at_points): a bounded value is one the
+    full evaluation puts at or beyond the reach, and at most that value; the rest exact."""
+    obstacles, field, _, _ = _field(obstacles, [((0, 0, 0), (0, 0, 1))], [radius])
+    x = np.array(xs, dtype=float)
+    S_full, g_full = field.at_points(x, 0)
+    S, g = field.at_points(x, 0, reach)
+    bounded = np.all(g == 0.0, axis=2) & (S >= reach) & ~np.all(g_full == 0.0, axis=2)
+    exact = ~bounded
+    assert np.array_equal(S[exact], S_full[exact]) and np.array_equal(g[exact], g_full[exact])
+    assert np.all(S_full[bounded] >= reach)
+    assert np.all(S[bounded] <= S_full[bounded] + 1e-9 * (1.0 + np.abs(S_full[bounded])))

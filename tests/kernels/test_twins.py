@@ -109,13 +109,17 @@ def test_pairs(seed, n_obs, L, reach):
 
 
 @EX
-@given(seed=seeds, n_obs=st.integers(0, 4), P=st.integers(1, 4))
-def test_points(seed, n_obs, P):
+@given(seed=seeds, n_obs=st.integers(0, 4), P=st.integers(1, 4),
+       reach=st.sampled_from([np.inf, -0.5, 0.0, 0.5, 3.0, 20.0]))
+def test_points(seed, n_obs, P, reach):
     rng = np.random.default_rng(seed)
     x = rng.uniform(-0.6, 0.6, (P, 3))
     center, rotation, aligned, H, expo, quadric = _obstacles(rng, n_obs, 1)
-    got = segment._points(x, center, rotation, aligned, H[0], 1.0 / H[0] ** 2, expo, quadric)
-    want = twins.points(x, center, rotation, H[0], expo)
+    center *= rng.uniform(1, 4)  # some far enough to be bounded
+    ball, power = _balls(H, expo, quadric)
+    got = segment._points(x, center, rotation, aligned, H[0], 1.0 / H[0] ** 2, expo, quadric,
+                          reach, ball[0], power)
+    want = twins.points(x, center, rotation, H[0], expo, reach)
     for g, w in zip(got, want, strict=True):
         close(g, w)
 

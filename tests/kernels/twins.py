@@ -110,7 +110,23 @@ def _searched(a, b, center, rotation, H, expo, quadric, bisection_steps, newton_
     return S, lam, point, grad
 
 
-def points(x, center, rotation, h_link, expo):
+def points(x, center, rotation, h_link, expo, reach=np.inf):
+    """S (P, O), dS/dx (P, O, 3) at points x (P, 3); where the ball bound at the point is at
+    least reach, the bound and a zero gradient."""
+    S, g = _points_searched(x, center, rotation, h_link, expo)
+    if np.isfinite(reach):
+        quadric = np.all(expo == 1.0, axis=1)
+        rho = np.where(quadric, h_link.max(axis=1), np.linalg.norm(h_link, axis=1))
+        p = 2 * expo.min(axis=1) / expo.max(axis=1)
+        for i in range(x.shape[0]):
+            for o in range(center.shape[0]):
+                bound = ball_bound(np.linalg.norm(x[i] - center[o]), rho[o], p[o])
+                if bound >= reach:
+                    S[i, o], g[i, o] = bound, 0.0
+    return S, g
+
+
+def _points_searched(x, center, rotation, h_link, expo):
     """S (P, O), dS/dx (P, O, 3) at points x (P, 3)."""
     u = np.einsum("pok,okj->poj", x[:, None, :] - center[None], rotation)  # R^T (x - c)
     s = u / h_link[None]

@@ -197,13 +197,15 @@ class PairField:
                       w.aligned, self.H, self.W, self.expo, self.quadric, pairs, lams)
 
     def at_points(
-        self, x: NDArray[np.float64], link: int
+        self, x: NDArray[np.float64], link: int, reach: float = math.inf
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """S (P, O) and dS/dx (P, O, 3) at points x (P, 3) inflated by link ``link``'s radius."""
+        """S (P, O) and dS/dx (P, O, 3) at points x (P, 3) inflated by link ``link``'s radius;
+        where the ball bound at the point's distance from an obstacle's centre is at least
+        ``reach``, S is that bound and dS/dx 0 (module docstring; inf: every value exact)."""
         x = np.ascontiguousarray(x, dtype=np.float64).reshape(-1, 3)
         w = self.world
         return _points(x, w.center, w.rotation, w.aligned, self.H[link], self.W[link],
-                       self.expo, self.quadric)
+                       self.expo, self.quadric, float(reach), self.ball[link], self.power)
 
 
 # -- kernels: one pair at a time, compiled (taskqp.kernels) ------------------------------------
@@ -454,18 +456,27 @@ def _along(a, b, center, rotation, aligned, H, W, expo, quadric, pairs, lams):
 
 
 @kernel
-def _points(x, center, rotation, aligned, h_link, w_link, expo, quadric
-            ):
+def _points(x, center, rotation, aligned, h_link, w_link, expo, quadric, reach, ball_link,
+            power):
     """S (P, O) and dS/dx (P, O, 3) at points x (P, 3); h_link (O, 3) inflated semi-axes,
-    w_link = 1 / h_link^2."""
+    w_link = 1 / h_link^2; where the bound at the balls ball_link (O,), power (O,) is at
+    least reach, the bound and a zero gradient."""
     P, n_obs = x.shape[0], center.shape[0]
     S = np.empty((P, n_obs))
     grad = np.empty((P, n_obs, 3))
     u = np.empty(3)
     g = np.empty(3)
+    broad = reach < np.inf
     for o in range(n_obs):
         for p in range(P):
             u0, u1, u2 = x[p, 0] - center[o, 0], x[p, 1] - center[o, 1], x[p, 2] - center[o, 2]
+            if broad:
+                bound = _ball_bound(np.sqrt(u0 * u0 + u1 * u1 + u2 * u2), ball_link[o],
+                                    power[o])
+                if bound >= reach:
+                    S[p, o] = bound
+                    grad[p, o, 0], grad[p, o, 1], grad[p, o, 2] = 0.0, 0.0, 0.0
+                    continue
             if not aligned[o]:
                 u0, u1, u2 = _local(rotation, o, u0, u1, u2)
             if quadric[o]:  # eq. 2 in scalars
