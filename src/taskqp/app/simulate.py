@@ -21,6 +21,7 @@ from ..controller import Controller
 from ..stack import Stack
 from ..state import CycleState
 from ..world import World
+from . import precompile
 from .faults import CommandLine, Faults, Jumped, Sensors
 from .plant import KinematicPlant, MujocoOptions, MujocoPlant, make_plant
 from .progress import Progress
@@ -152,10 +153,14 @@ def warm_up_controller(ctrl: Controller, scenario: Scenario, say: bool = True) -
     """Every kernel ``ctrl`` can call compiled, or loaded from numba's cache, before a run
     starts (:meth:`Controller.warm_up` from the scenario's start); returns the seconds it
     took. While it takes longer than a second (compiling: the first run after an install or
-    a change of the source) it says so."""
-    note = threading.Timer(1.0, lambda: print(
-        "taskqp: compiling the per-cycle kernels (once after an install; later runs load "
-        "them from the cache) ...", file=sys.stderr, flush=True))
+    a change of the source) it says so, and starts a second process that compiles the same
+    kernels from the other end (:mod:`taskqp.app.precompile`)."""
+    def compiling() -> None:
+        print("taskqp: compiling the per-cycle kernels (once after an install; later runs "
+              "load them from the cache) ...", file=sys.stderr, flush=True)
+        precompile.start()
+
+    note = threading.Timer(1.0, compiling)
     if say:
         note.start()
     try:
