@@ -102,7 +102,7 @@ def record(cache: str | None = None) -> list[list[Any]]:
     probe, result = json.loads(out.stdout.strip().splitlines()[-1])
     if not probe:
         raise RuntimeError("numba's compile events were not seen: nothing can be recorded")
-    return result  # type: ignore[no-any-return]
+    return result
 
 
 def compile_reversed(entries: list[list[Any]]) -> int:
