@@ -13,12 +13,15 @@ def main() -> int:
     """Compile every kernel the shipped stacks and scenarios use: each stack warms up on each
     scenario (every path a cycle can take, :meth:`Controller.warm_up`), and each scenario
     runs a few cycles with its metrics (the clearance judges' kernels). dev.py runs this
-    after installing, so that no run compiles."""
+    after installing, so that no run compiles; the default stack's kernels are compiled from
+    the other end by the helper meanwhile (:mod:`taskqp.app.precompile`)."""
     from ..world import World
+    from . import precompile
     from .config import available, load_scenario, load_stack
     from .simulate import simulate
 
     t0 = time.perf_counter()
+    precompile.start()
     for scenario in available("scenarios"):
         sc = load_scenario(scenario)
         for name in available("tasks"):
