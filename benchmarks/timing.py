@@ -129,10 +129,10 @@ def instrumented_controller(sc: taskqp.Scenario, stack: taskqp.Stack, acc: Clock
     levels = [[TimedTask(t, acc) for t in lv] for lv in stack.levels]
     cons = [timed_constraint(c, acc) for c in stack.constraints]
     timed = dataclasses.replace(stack, levels=levels, constraints=cons)
-    ctrl = taskqp.Controller(timed, sc.robot, taskqp.World(sc.obstacles), sc.dt)
-    st = ctrl.state
     # the bare stack's broad phase (the wrappers, written outside the stack, would say inf)
-    st.reach = stack.pair_reach() if reach is None else reach
+    ctrl = taskqp.Controller(timed, sc.robot, taskqp.World(sc.obstacles), sc.dt,
+                             reach=stack.pair_reach() if reach is None else reach)
+    st = ctrl.state
     st._kinematics = _timed_stage(st._kinematics, acc, "kin")  # type: ignore[method-assign]
     st.field.evaluate = _timed_stage(st.field.evaluate, acc, "dis")  # type: ignore[method-assign]
     st.field.at_points = _timed_stage(st.field.at_points, acc, "dis")  # type: ignore[method-assign]

@@ -12,6 +12,7 @@ package had to change for it.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,6 +29,9 @@ class ElbowHeight(Task):
     frame: str = "iiwa_link_4"
     gain: float = 5.0
     weight: float = 1.0
+    # it never reads state.pairs, so the broad phase may bound far pairs (a task that does
+    # read them gives the S up to which it needs them exact; unsaid, every pair is searched)
+    pair_reach = -math.inf
 
     def compute_error(self, state: taskqp.CycleState) -> np.ndarray:
         return np.array([state.frame_placement(self.frame).translation[2] - self.height])

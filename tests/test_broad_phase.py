@@ -39,9 +39,7 @@ def _run(sc: taskqp.Scenario, reach: float | None) -> tuple[np.ndarray, np.ndarr
     own. Returns the commands (T, nv), the S_min (T, O) and how many pairs were skipped."""
     stack = taskqp.load_stack("qp", sc)
     world = taskqp.World(sc.obstacles_at(0.0))
-    ctrl = taskqp.Controller(stack, sc.robot, world, sc.dt)
-    if reach is not None:
-        ctrl.state.reach = reach
+    ctrl = taskqp.Controller(stack, sc.robot, world, sc.dt, reach=reach)
     q, cmds, S, skipped = sc.q0.copy(), [], [], 0
     for k in range(sc.steps):
         t = k * sc.dt
@@ -117,3 +115,27 @@ def test_pair_reach_of_a_stack():
     # nothing with a zone, nothing that reads pairs: every pair exact (S_min for the record)
     bare = taskqp.Stack(name="bare", levels=[[_Never()]])
     assert bare.pair_reach() == math.inf
+
+
+def test_a_zone_changed_in_the_loop_moves_the_reach():
+    """The controller reads the reach each cycle: raising the barrier's activation in a
+    running loop makes the pairs up to it exact at the next cycle. A fixed reach stays."""
+    sc = taskqp.load_scenario("paper_iiwa14")
+    stack = taskqp.load_stack("qp", sc)
+    ctrl = taskqp.Controller(stack, sc.robot, taskqp.World(sc.obstacles), sc.dt)
+    fixed = taskqp.Controller(taskqp.load_stack("qp", sc), sc.robot,
+                              taskqp.World(sc.obstacles), sc.dt, reach=math.inf)
+    ctrl.step(sc.q0, 0.0, sc.reference)
+    assert ctrl.state.reach == 3.0
+    stack.configure({"PseudoDistance.activation": 8.0})
+    ctrl.step(sc.q0, sc.dt, sc.reference)
+    assert ctrl.state.reach == 8.0 and ctrl.state.pairs.exact[ctrl.state.pairs.S < 8.0].all()
+    fixed.step(sc.q0, 0.0, sc.reference)
+    assert fixed.state.reach == math.inf and fixed.state.pairs.skipped == 0
+
+
+@pytest.mark.parametrize("bad", ["far", float("nan"), [3.0]])
+def test_a_bad_reach_is_one_line(bad):
+    sc = taskqp.load_scenario("paper_iiwa14")
+    with pytest.raises(taskqp.ConfigError, match="reach"):
+        taskqp.Controller(taskqp.load_stack("qp", sc), sc.robot, reach=bad)

@@ -29,6 +29,7 @@ from .checks import numbers
 from .controllers.base import LevelStatus
 from .errors import ConfigError
 from .robot import RobotModel
+from .stack import reach_of
 from .state import CycleState
 from .tasks.repulsion import DynamicRepulsion
 from .world import World
@@ -121,18 +122,27 @@ class Controller:
         strict: hand tasks read-only arrays (a task that writes into the state fails at once)
             and check every task's rows at the boundary, shipped ones included; for
             developing a task (slower, and it compiles extra kernel specialisations).
+        reach: the S below which the link x obstacle pairs are evaluated exactly, the rest
+            bounded by the broad phase (:class:`~taskqp.geometry.PairField`); None (default):
+            the stack's :meth:`~taskqp.Stack.pair_reach`, read again each cycle so that a zone
+            changed in a running loop moves it too; ``math.inf``: every pair searched.
     """
 
     def __init__(self, stack: Stack, robot: RobotModel, world: World | None = None,
-                 dt: float = 1e-3, strict: bool = False) -> None:
+                 dt: float = 1e-3, strict: bool = False, reach: float | None = None) -> None:
         if not (isinstance(dt, (int, float)) and np.isfinite(dt) and dt > 0):
             raise ConfigError("dt", dt, "a positive control period [s]")
+        if reach is not None and not (isinstance(reach, (int, float)) and not np.isnan(reach)):
+            raise ConfigError("reach", reach, "None (the stack's) or an S, inf for every pair")
         if world is None:
             world = World()
         if not isinstance(world, World):
             raise ConfigError("world", world, "a taskqp.World")
         self.stack, self.robot, self.world, self.dt = stack, robot, world, float(dt)
-        self.state = CycleState(robot, world, dt, read_only=strict, reach=stack.pair_reach())
+        sources = stack.reach_sources()
+        self._reach_sources = sources if reach is None else None
+        self.state = CycleState(robot, world, dt, read_only=strict,
+                                reach=reach_of(sources) if reach is None else float(reach))
         self.mode = stack.mode_controller()
         self.guard = stack.guard
         self._fields = [c for c in stack.components() if isinstance(c, DynamicRepulsion)]
@@ -233,6 +243,8 @@ class Controller:
         if self._q_start is None:
             self._q_start = self._q.copy()
         state = self.state
+        if self._reach_sources is not None:  # a zone changed in the loop moves it too
+            state.reach = reach_of(self._reach_sources)
         state.begin(self._q, t, self._prev, self._q_start, qd, self._acc)
         x_d, xd_dot = self._target(target, t)
         state.set_target(x_d, xd_dot)

@@ -213,13 +213,16 @@ class Stack:
         whatever acts, and the metrics' warning zone, reads exact values. inf (every pair
         exact) when a task or constraint written outside taskqp does not say how far it
         reads (its base's default), or when nothing in the stack has a zone."""
-        reaches = [float(c.pair_reach) for c in self.components()
-                   if isinstance(c, (Task, Constraint))]
-        zone = self.activation_zone()
-        if zone is not None:
-            reaches.append(zone)
-        reach = max(reaches, default=-math.inf)
-        return math.inf if reach == -math.inf else reach
+        return reach_of(self.reach_sources())
+
+    def reach_sources(self) -> list[Any]:
+        """What :meth:`pair_reach` reads: the tasks and constraints that read the pairs
+        (``pair_reach`` above -inf) and every component with an ``activation_zone``; a
+        controller keeps this list and reads the reach from it each cycle (:func:`reach_of`),
+        so that a zone changed in a running loop moves the broad phase with it."""
+        return [c for c in self.components()
+                if (isinstance(c, (Task, Constraint)) and c.pair_reach > -math.inf)
+                or getattr(c, "activation_zone", None) is not None]
 
     def set_activation_zone(self, zone: float) -> Stack:
         """Set every component's zone (``PseudoDistance.activation``,
@@ -273,3 +276,15 @@ class Stack:
                     post()
             raise
         return self
+
+
+def reach_of(sources: list[Any]) -> float:
+    """The broad phase's reach from :meth:`Stack.reach_sources`: the largest of their
+    ``pair_reach`` and ``activation_zone``; inf when that is -inf (nothing reads the pairs,
+    nothing has a zone: every pair exact)."""
+    reach = -math.inf
+    for c in sources:
+        r = getattr(c, "pair_reach", -math.inf)
+        z = getattr(c, "activation_zone", None)
+        reach = max(reach, r, -math.inf if z is None else z)
+    return math.inf if reach == -math.inf else float(reach)
