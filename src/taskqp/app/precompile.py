@@ -59,8 +59,9 @@ for _, ev in rec.buffer:
     if not ev.is_start or not name[0].startswith("taskqp."):
         continue
     entry = [*name, [describe(t) for t in ev.data["args"]]]
-    if json.dumps(entry) not in seen:
-        seen.add(json.dumps(entry))
+    key = json.dumps(entry)
+    if key not in seen:
+        seen.add(key)
         out.append(entry)
 print(json.dumps([probe, out]))
 """

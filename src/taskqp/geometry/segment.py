@@ -209,6 +209,10 @@ class PairField:
 
 
 # -- kernels: one pair at a time, compiled (taskqp.kernels) ------------------------------------
+# Helpers called inside the loops take scalars, or whole arrays and an index (_local, _world,
+# _ball_bound); the quadric branch is written out in each loop. A helper kernel called with
+# array views (h[li, o], rotation[o]) is not inlined by numba and cost ~110 ns a call, more
+# than the pair itself (docs/benchmarks.md, "Broad phase, and what 1000 obstacles ...").
 
 @kernel
 def _value(u, h, e, grad):
