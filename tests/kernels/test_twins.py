@@ -406,6 +406,40 @@ def test_dense_products_and_the_spd_solve(seed, m, k, n):
         assert np.all(np.isnan(dense.spd_solve(bad, r)))
 
 
+@settings(max_examples=200, deadline=None)
+@given(seed=seeds, m=st.integers(0, 8), n=st.integers(1, 9), spread=st.floats(0, 12),
+       repeat=st.booleans())
+def test_the_jacobi_svd_null_space_and_pseudo_inverse(seed, m, n, spread, repeat):
+    """dense.svd, .complement and .pinv against LAPACK's (numpy's) SVD: rows scaled from 1 to
+    10^-spread (the conditioning a level's rows reach near a singularity), one row repeated
+    (a rank-deficient stack)."""
+    rng = np.random.default_rng(seed)
+    A = rng.normal(size=(m, n)) * np.logspace(0, -spread, n)
+    if repeat and m > 1:
+        A[-1] = 2.0 * A[0]
+    s, U, V = dense.svd(A)
+    want = twins.singular_values(A)
+    k = min(m, n)
+    top = float(want[0]) if k else 1.0
+    close(s[:k], want, 1e-13 * max(top, 1.0))
+    assert np.all(s[k:] == 0.0) or np.allclose(s[k:], 0.0, atol=1e-13 * max(top, 1.0))
+    close(U @ np.diag(s) @ V.T, A, 1e-12 * max(top, 1.0))  # it is a decomposition of A
+    close(U.T @ U, np.eye(m), 1e-12)
+    for damping in (0.0, 0.05):
+        got = dense.pinv(A, 1e-10, damping)
+        ref = twins.pinv(A, 1e-10, damping)
+        close(got, ref, 1e-9 * max(1.0, float(np.abs(ref).max()) if ref.size else 1.0))
+    # the null space: as many columns as numpy's rank leaves, orthonormal, orthogonal to A's
+    # rows (at the ranks where the cut is not a coin toss: no s within 10x of it)
+    cut = 1e-9 * max(top, 1.0)
+    if not np.any((want > cut / 10) & (want < cut * 10)):
+        r = int(np.sum(want > cut))
+        Z = dense.complement(V, int(np.sum(s > cut)))
+        assert Z.shape == (n, n - r)
+        close(Z.T @ Z, np.eye(n - r), 1e-12)
+        close(Z @ Z.T, twins.null_projector(A, r), 1e-9)
+
+
 # -- projection -------------------------------------------------------------------------------
 @EX
 @given(seed=seeds, k=st.integers(1, 6), n=st.integers(1, 8), damping=st.sampled_from([0.0, 0.05]),
@@ -620,7 +654,8 @@ TESTED = {
     "convex._capsule_clearances", "segment._along", "pseudo_distance._nearest",
     "pseudo_distance._sample_barriers", "pseudo_distance._link_row", "pseudo_distance._missed",
     "pseudo_distance._braking", "dense.matmul", "dense.gram", "dense.matvec", "dense.tmatvec",
-    "dense.spd_solve", "capsule_pairs._clamp01", "capsule_pairs._pairs", "self_collision._active",
+    "dense.spd_solve", "dense.svd", "dense.complement", "dense.pinv",
+    "capsule_pairs._clamp01", "capsule_pairs._pairs", "self_collision._active",
     "self_collision._barriers", "self_collision._rows", "pseudo_distance.as_rows",
 }
 

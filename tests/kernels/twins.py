@@ -415,6 +415,25 @@ def finite_rows(M, v, lb, ub):
                 and np.all(np.isfinite(ub)))
 
 
+def singular_values(A):
+    return np.linalg.svd(A, compute_uv=False) if A.size else np.zeros(min(A.shape))
+
+
+def pinv(A, rcond, damping):
+    if A.shape[0] == 0:
+        return np.zeros((A.shape[1], 0))
+    if damping == 0.0:
+        return np.linalg.pinv(A, rcond)
+    return A.T @ np.linalg.inv(A @ A.T + damping**2 * np.eye(A.shape[0]))
+
+
+def null_projector(A, r):
+    """Z Z^T of the null space of A's rows beyond its first r singular directions."""
+    Vt = np.linalg.svd(A, full_matrices=True)[2] if A.shape[0] else np.eye(A.shape[1])
+    Z = Vt[r:].T
+    return Z @ Z.T
+
+
 def lower_level(A_up, A, b, qdot, G, h, lb, ub, eps, rank_tol, relax):
     _, sv, Vt = np.linalg.svd(A_up, full_matrices=True)
     top = max(sv[0], 1.0) if len(sv) else 1.0

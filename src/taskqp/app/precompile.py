@@ -72,6 +72,7 @@ def describe(t: Any) -> list[Any]:
     [scalar name]."""
     from numba.core import types
 
+    t = types.unliteral(t)  # a constant passed on by a kernel compiles as its type
     if isinstance(t, types.Array):
         return ["array", str(t.dtype), int(t.ndim), str(t.layout), not t.mutable]
     if str(t) in _SCALARS:

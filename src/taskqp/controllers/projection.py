@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from ..dense import matmul, matvec, pinv
 from ..kernels import kernel
 from ..tasks.base import Task
 from .base import LevelStatus, Solution, braked
@@ -85,16 +86,10 @@ def _project(A, b, b_ff, P, qdot, qdot_ff, damping, rcond, feedforward
              ):
     """One level of the recursion: (q_dot_k, q_dot_ff_k, P_k) from those of the level above.
     A (k, nv), b and b_ff (k,), P (nv, nv)."""
-    AP = A @ P
-    k = AP.shape[0]
-    if damping == 0.0:
-        Pinv = np.ascontiguousarray(np.linalg.pinv(AP, rcond))
-    else:  # M^T (M M^T + damping^2 I)^-1
-        MMt = AP @ AP.T
-        for i in range(k):
-            MMt[i, i] += damping * damping
-        Pinv = np.ascontiguousarray(np.linalg.solve(MMt, AP).T)
+    AP = matmul(A, P)
+    # (dense: LAPACK's SVD and solve cost ~5 us of set-up a call on these few numbers)
+    Pinv = pinv(AP, rcond, damping)  # damped: M^T (M M^T + damping^2 I)^-1
     ref = qdot_ff if feedforward else qdot
-    qdot = qdot + Pinv @ (b - A @ ref)
-    qdot_ff = qdot_ff + Pinv @ (b_ff - A @ qdot_ff)
-    return qdot, qdot_ff, P - Pinv @ AP
+    qdot = qdot + matvec(Pinv, b - matvec(A, ref))
+    qdot_ff = qdot_ff + matvec(Pinv, b_ff - matvec(A, qdot_ff))
+    return qdot, qdot_ff, P - matmul(Pinv, AP)

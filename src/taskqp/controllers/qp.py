@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 
 from .. import checks
 from ..constraints.base import Constraint
-from ..dense import gram, matmul, matvec, spd_solve, tmatvec
+from ..dense import complement, gram, matmul, matvec, spd_solve, svd, tmatvec
 from ..kernels import kernel
 from ..tasks.base import Task
 from .backends import BIG, QPBackend, SolverFailure
@@ -476,13 +476,13 @@ def _lower_level(A_up, A, b, qdot, G, h, lb, ub, eps, rank_tol, relax
     """Null-space basis Z (n, k) of A_up, the level's H (k, k) and g (k,) in z, its free
     minimiser x = qdot + Z z (n,), and whether x meets the constraints to within relax."""
     n = A_up.shape[1]
-    _, sv, Vt = np.linalg.svd(A_up, full_matrices=True)
+    sv, _, V = svd(A_up)  # (Jacobi: LAPACK's set-up alone cost more, dense.svd)
     top = max(sv[0], 1.0) if sv.shape[0] else 1.0
     r = 0
     for s in sv:
         if s > rank_tol * top:
             r += 1
-    Z = np.ascontiguousarray(Vt[r:].T)  # (n, k), orthonormal
+    Z = complement(V, r)  # (n, k), orthonormal
     k = n - r
     if k == 0:
         return Z, np.zeros((0, 0)), np.zeros(0), qdot, False
