@@ -96,6 +96,7 @@ def test_pairs(seed, n_obs, L, reach):
     close(got[0], want[0], 1e-9)
     close(got[1], want[1], 1e-5)
     close(got[4], want[4], 1e-9)
+    assert got[7] == (got[4].min() if n_obs else np.inf)
     for li in range(L):
         for o in range(n_obs):
             if not got[5][li, o]:

@@ -392,7 +392,7 @@ def binding(x, G, h, row_end, lbs, ubs, lb, ub, tol):
     rows_ = [bool(hit[s:e].any()) for s, e in zip(starts, row_end, strict=True)]
     boxes = np.any(((ubs == ub[None]) & (x[None] >= ub[None] - tol))
                    | ((lbs == lb[None]) & (x[None] <= lb[None] + tol)), axis=1)
-    return np.array(rows_ + list(boxes), dtype=bool)
+    return np.flatnonzero(np.array(rows_ + list(boxes), dtype=bool))
 
 
 def normal_equations(A, b, eps):

@@ -184,9 +184,8 @@ class PseudoDistance(Barrier):
 
     def _near(self, state: CycleState) -> bool:
         """Whether any pair is inside the points' zone (else no extra point can have a row)."""
-        S_min = state.pairs.S_min
-        return bool(self.points) and S_min.size > 0 and float(S_min.min()) < min(
-            float(self.points_zone), float(self.activation))
+        return bool(self.points) and state.pairs.S_low < min(float(self.points_zone),
+                                                             float(self.activation))
 
     def _samples(self, state: CycleState, bounds: NDArray[np.float64], ctx: tuple[Any, ...]
                  ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:

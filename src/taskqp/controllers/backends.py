@@ -4,7 +4,8 @@ Every back-end solves
 
     min 1/2 x^T H x + g^T x   s.t.  A x = b,  C x <= u,  lb <= x <= ub
 
-and returns (x, ok); lb, ub and u are finite (+-BIG for "no bound"). ``"daqp"`` (the default)
+and returns (x, ok), ok the solver's own verdict (QPController checks that x is finite); lb,
+ub and u are finite (+-BIG for "no bound"). ``"daqp"`` (the default)
 calls DAQP's dual active-set solver directly, with the box as DAQP's simple bounds;
 ``"proxqp"`` keeps one proxsuite dense QP per problem shape, updated in place and warm-started
 from its previous solution; ``"qpsolvers:NAME"`` and any other name go through
@@ -167,8 +168,8 @@ class DaqpBackend:
         bu[n + n_eq :] = u
         x, _, flag, _ = daqp.solve(H, g, rows, bu, bl, sense, primal_tol=self.primal_tol,
                                    iter_limit=self.iter_limit)
-        x = np.asarray(x, dtype=float)
-        return x, flag in (1, 2) and math.isfinite(float(x.sum()))  # 1 optimal, 2 soft optimal
+        # 1 optimal, 2 soft optimal; QPController._solve checks that x is finite
+        return x, flag == 1 or flag == 2
 
 
 class QpsolversBackend:

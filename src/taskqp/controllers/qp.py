@@ -211,7 +211,7 @@ class QPController:
             qdot = np.clip(np.zeros(self._nv), lb, ub)
         active = _binding(qdot, G, h, self._row_end, self._lbs, self._ubs, lb, ub,
                           self.active_tol)
-        names = tuple(self._names[i] for i in np.flatnonzero(active)) if active.any() else ()
+        names = tuple([self._names[i] for i in active.tolist()]) if active.shape[0] else ()
         unavoidable = (status[0] in ("softened", "braked") and state.world.moving
                        and G.shape[0] > 0 and bool(_unreachable(G, h, lb, ub, self.active_tol)))
         return Solution(qdot, tuple(status), names, late, unavoidable, relaxed)
@@ -330,10 +330,7 @@ class QPController:
         """The minimiser of 1/2 x^T H x + g^T x if it meets G x <= h + relax and the box
         widened by relax, else None. H is positive definite (eps I), so when the free
         minimiser is feasible it is the constrained optimum, exactly."""
-        try:
-            x = np.linalg.solve(H, -g)
-        except np.linalg.LinAlgError:
-            return None
+        x = spd_solve(H, -g)  # (NaN where H is not positive definite to working precision)
         if not _inside(x, G, h, lb, ub, relax):  # (False for NaN too)
             return None
         return x
@@ -435,7 +432,7 @@ def _within(lb, ub, lb_y, ub_y):
 def _binding(x, G, h, row_end, lbs, ubs, lb, ub, tol):
     """Which constraints bind at x (nv,): a row constraint r (its rows end at row_end[r]) when
     one of its rows has G x >= h - tol, a box constraint i when x is within tol of a bound of
-    the combined box (lb, ub) that constraint i set."""
+    the combined box (lb, ub) that constraint i set: their indices (k,), rows first."""
     nr, nb = row_end.shape[0], lbs.shape[0]
     out = np.zeros(nr + nb, dtype=np.bool_)
     start = 0
@@ -452,7 +449,13 @@ def _binding(x, G, h, row_end, lbs, ubs, lb, ub, tol):
             if (ubs[i, j] == ub[j] and x[j] >= ub[j] - tol) or (
                     lbs[i, j] == lb[j] and x[j] <= lb[j] + tol):
                 out[nr + i] = True
-    return out
+    idx = np.empty(nr + nb, dtype=np.int64)
+    k = 0
+    for i in range(nr + nb):
+        if out[i]:
+            idx[k] = i
+            k += 1
+    return idx[:k]
 
 
 @kernel

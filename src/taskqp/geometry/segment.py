@@ -66,6 +66,7 @@ class PairState:
         exact: (L, O) False where the broad phase skipped the pair: its S is then a lower
             bound at or above the evaluation's ``reach`` (module docstring), its gradient 0.
         skipped: how many pairs the broad phase skipped.
+        S_low: the least S of all (S_min.min(); inf without pairs).
 
     Every S below the evaluation's ``reach`` is exact, and so is every S_min below it.
     """
@@ -77,6 +78,7 @@ class PairState:
     S_min: NDArray[np.float64]
     exact: NDArray[np.bool_]
     skipped: int
+    S_low: float = math.inf
 
 
 class PairField:
@@ -180,11 +182,11 @@ class PairField:
         pair that cannot come below ``reach`` in S is bounded, not searched (module
         docstring; inf: every pair searched)."""
         w = self.world
-        S, lam, point, grad, S_min, exact, skipped = _pairs(
+        S, lam, point, grad, S_min, exact, skipped, S_low = _pairs(
             np.ascontiguousarray(a, dtype=np.float64), np.ascontiguousarray(b, dtype=np.float64),
             w.center, w.rotation, w.aligned, self.H, self.W, self.expo, self.quadric,
             BISECTION_STEPS, NEWTON_STEPS, float(reach), self.ball, self.power)
-        return PairState(S, lam, point, grad, S_min, exact, skipped)
+        return PairState(S, lam, point, grad, S_min, exact, skipped, S_low)
 
     def along(self, a: NDArray[np.float64], b: NDArray[np.float64],
               pairs: NDArray[np.int64], lams: NDArray[np.float64]
@@ -338,7 +340,8 @@ def _ball_bound(d, rho, p):
 def _pairs(a, b, center, rotation, aligned, H, W, expo, quadric, bisection_steps, newton_steps,
            reach, ball, power):
     """S (L, O), lambda* (L, O), closest point (L, O, 3), dS/dx there (L, O, 3), the minimum
-    over links (O,), exact (L, O) and the number of pairs skipped. W (L, O, 3) = 1 / H^2;
+    over links (O,), exact (L, O), the number of pairs skipped and the least S (inf without
+    pairs). W (L, O, 3) = 1 / H^2;
     aligned (O,): the obstacle's frame is the world's; pairs whose bound at the balls
     ball (L, O), power (O,) is at least reach are bounded, not searched (module docstring).
     Links outer, obstacles inner: every output row is written in order."""
@@ -420,7 +423,10 @@ def _pairs(a, b, center, rotation, aligned, H, W, expo, quadric, bisection_steps
                 g0, g1, g2 = _world(rotation, o, g0, g1, g2)
             point[li, o, 0], point[li, o, 1], point[li, o, 2] = u0 + c0, u1 + c1, u2 + c2
             grad[li, o, 0], grad[li, o, 1], grad[li, o, 2] = g0, g1, g2
-    return S, lam, point, grad, S_min, exact, skipped
+    S_low = np.inf
+    for o in range(n_obs):
+        S_low = min(S_low, S_min[o])
+    return S, lam, point, grad, S_min, exact, skipped, S_low
 
 
 @kernel
