@@ -295,6 +295,7 @@ class QPController:
                 G2 = np.vstack([G, e0, -e0])  # x_0 <= -0.5 and x_0 >= 0.5
                 h2 = np.concatenate([h, [-0.5, -0.5]])
                 self._solve_first(H, g, G2, h2, lb, ub)
+                self._unconstrained(H, g, G2, h2, lb, ub, 0.0)  # (the closed form's solve)
                 self._softened(H, g, G2, h2, lb, ub)
                 _unreachable(G2, h2, lb, ub, self.active_tol)  # the unavoidable check
                 qdot = np.zeros(nv)
@@ -344,7 +345,7 @@ class QPController:
             x, ok = self.backend.solve(H, g, Aeq, beq, G, h, lb, ub, warm=warm)
         except SolverFailure:  # a solver's numerical failure is a failed level
             return np.zeros(H.shape[0]), False
-        return x, ok and math.isfinite(float(x.sum()))
+        return x, ok and math.isfinite(sum(x.tolist()))  # (a list's sum: 3x numpy's here)
 
     def _softened(self, H, g, G, h, lb, ub):
         """Level 1 with slack s >= 0 on every inequality row (rung 1)."""
