@@ -23,6 +23,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from .chain import Chain, points_and_jacobians
 from .geometry import PairField, PairState
 from .geometry.capsule_pairs import SelfPairState
 from .geometry.capsule_pairs import evaluate as self_pair_distances
@@ -78,6 +79,10 @@ class CycleState:
         self._moves = np.ascontiguousarray(robot.support[joints], dtype=np.bool_)  # (P, nv)
         self._world_M = pin.SE3.Identity().homogeneous  # joint 0 (the universe)
         self._M = np.empty((len(self._ujoints), 4, 4))
+        # one kernel from q when every joint has one axis (taskqp.chain), else Pinocchio's
+        self._chain = Chain.of(robot.model)
+        self._pj_joint = np.array(joints, dtype=np.int64)  # (P,) the points' joints
+        self._pin = False  # whether robot.data holds this cycle's kinematics
         self._q = np.zeros(robot.nq)
         self._q_start = np.zeros(robot.nq)
         self._prev = np.zeros(robot.nv)
@@ -129,6 +134,7 @@ class CycleState:
         self._qd = qdot_measured
         self._acc = self._no_acc if accel_prev is None else accel_prev
         self._kin = False
+        self._pin = False
         self._pairs = None
         self._self = None
         self._rates = None
@@ -256,13 +262,24 @@ class CycleState:
         return len(self.world)
 
     # -- kinematics ---------------------------------------------------------------------------
+    def _pinocchio(self) -> None:
+        """robot.data's FK and world Jacobian at this cycle's q (for frame queries)."""
+        if not self._pin:
+            pin.computeJointJacobians(self.robot.model, self.robot.data, self._q)
+            self._pin = True
+
     def _kinematics(self) -> None:
-        robot, data = self.robot, self.robot.data
-        pin.computeJointJacobians(robot.model, data, self._q)  # FK + world Jacobian, once
-        oMi, M = data.oMi, self._M
-        for i, j in enumerate(self._ujoints):
-            M[i] = oMi[j].homogeneous if j else self._world_M
-        pts, Jp = _points_and_jacobians(M, self._pj, self._local, data.J, self._moves)
+        ch = self._chain
+        if ch is not None:
+            pts, Jp = points_and_jacobians(self._q, ch.joints, ch.placements, ch.axes,
+                                           self._pj_joint, self._local, self._moves)
+        else:
+            self._pinocchio()
+            oMi, M = self.robot.data.oMi, self._M
+            for i, j in enumerate(self._ujoints):
+                M[i] = oMi[j].homogeneous if j else self._world_M
+            pts, Jp = _points_and_jacobians(M, self._pj, self._local, self.robot.data.J,
+                                            self._moves)
         if self.read_only:
             _freeze(pts, Jp)
         L = self.n_links
@@ -312,8 +329,7 @@ class CycleState:
         key = (fid, -1)
         M = self._frames.get(key)
         if M is None:
-            if not self._kin:
-                self._kinematics()
+            self._pinocchio()
             frame = self.robot.model.frames[fid]
             M = self._frames[key] = self.robot.data.oMi[frame.parentJoint] * frame.placement
         return M
@@ -325,8 +341,7 @@ class CycleState:
         key = (fid, int(world_aligned))
         J = self._frames.get(key)
         if J is None:
-            if not self._kin:
-                self._kinematics()
+            self._pinocchio()
             rf = pin.LOCAL_WORLD_ALIGNED if world_aligned else pin.LOCAL
             J = self._frames[key] = pin.getFrameJacobian(
                 self.robot.model, self.robot.data, fid, rf)

@@ -658,6 +658,7 @@ TESTED = {
     "dense.spd_solve", "dense.svd", "dense.complement", "dense.pinv",
     "capsule_pairs._clamp01", "capsule_pairs._pairs", "self_collision._active",
     "self_collision._barriers", "self_collision._rows", "pseudo_distance.as_rows",
+    "chain.points_and_jacobians",  # its twin is Pinocchio: tests/test_chain.py
 }
 
 
