@@ -590,6 +590,22 @@ def test_points_along_links_and_their_barriers(seed, L, n_obs, max_pairs, nv, n,
             50.0, 0.01)
     for g, w in zip(pd._sample_barriers(*args), twins.sample_barriers(*args), strict=True):
         close(g, w)
+    # the rows near an obstacle in one kernel: the pairs' rows, then the points' rows of the
+    # nearest pairs under the zone, searched along the links
+    last = (*_last(rng, L, n_obs, nv, kind), 0.25, 50.0, 0.01)
+    S_pair = S0 * 0.5
+    got = pd._rows_near(S_pair, lam_star, grad_pair, J_a, J_b, rates, 3.0, max_pairs, bound,
+                        *last, 2.0, a, b, center, rotation, aligned, H, 1.0 / H**2, expo,
+                        quadric, linear, angular, lams, moving)
+    G1, u1 = twins.rows(S_pair, lam_star, grad_pair, J_a, J_b, rates, 3.0, max_pairs, bound,
+                        *last)
+    near = twins.nearest(S_pair, 2.0, max_pairs)
+    S2, p2, g2 = twins.along(a, b, center, rotation, H, expo, quadric, near, lams)
+    h2, J2, t2 = twins.sample_barriers(near, lam_star, lams, S2, p2, g2, J_a, J_b, center,
+                                       linear, angular, moving, 2.0, bound, S_pair, grad_pair,
+                                       rates, *last)
+    close(got[0], np.vstack([G1, -J2]))
+    close(got[1], np.concatenate([u1, 50.0 * h2 + t2]))  # 50: the rate in ``last``
 
 
 @EX
@@ -654,7 +670,8 @@ TESTED = {
     "convex._project", "convex._level", "convex._segment_distance",
     "convex._capsule_clearances", "segment._along", "pseudo_distance._nearest",
     "pseudo_distance._sample_barriers", "pseudo_distance._link_row", "pseudo_distance._missed",
-    "pseudo_distance._braking", "dense.matmul", "dense.gram", "dense.matvec", "dense.tmatvec",
+    "pseudo_distance._braking", "pseudo_distance._rows_near", "dense.matmul", "dense.gram",
+    "dense.matvec", "dense.tmatvec",
     "dense.spd_solve", "dense.svd", "dense.complement", "dense.pinv",
     "capsule_pairs._clamp01", "capsule_pairs._pairs", "self_collision._active",
     "self_collision._barriers", "self_collision._rows", "pseudo_distance.as_rows",

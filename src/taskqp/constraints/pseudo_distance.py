@@ -41,6 +41,7 @@ from numpy.typing import NDArray
 
 from ..checks import real
 from ..errors import ConfigError
+from ..geometry.segment import _along  # (a kernel: called from _rows_near)
 from ..kernels import kernel
 from .base import Barrier
 
@@ -206,15 +207,19 @@ class PseudoDistance(Barrier):
         -dh/dq q_dot <= rate h + dh/dt as the base's generic rows, at the base's rate."""
         pairs = state.pairs
         bounds = self.pair_bounds(state.field)
-        rate = self.rate(state.dt)
         ctx = self._context(state)
-        G, u = _rows(pairs.S, pairs.lam, pairs.grad, state.J_a, state.J_b, self._rates(state),
-                     float(self.activation), int(self.max_pairs), bounds, *ctx)
-        if self._near(state):
-            h2, J2, t2 = self._samples(state, bounds, ctx)
-            if len(h2):
-                G, u = np.vstack([G, -J2]), np.concatenate([u, rate * h2 + t2])
-        return G, u
+        if not self._near(state):
+            return _rows(pairs.S, pairs.lam, pairs.grad, state.J_a, state.J_b,
+                         self._rates(state), float(self.activation), int(self.max_pairs),
+                         bounds, *ctx)
+        # near an obstacle: the extra points' search and rows in the same kernel (one call
+        # instead of four, no stacking in Python: the slow cycles are these)
+        world = state.world
+        return _rows_near(pairs.S, pairs.lam, pairs.grad, state.J_a, state.J_b,
+                          self._rates(state), float(self.activation), int(self.max_pairs),
+                          bounds, *ctx, min(float(self.points_zone), float(self.activation)),
+                          state.a, state.b, *state.field.search_arrays(), world.linear,
+                          world.angular, self._lams, bool(self.moving and world.moving))
 
 
 _NO_LAST, _NO_STEP = np.zeros((0, 0)), np.zeros(0)  # no previous cycle
@@ -402,6 +407,36 @@ def _rows(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound, S_last, d
     h, J, h_t = _barriers(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound, S_last,
                           dq, elapsed, lb, ub, prev, share, rate, dt)
     return as_rows(h, J, h_t, rate)
+
+
+@kernel
+def _rows_near(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound, S_last, dq,
+               elapsed, lb, ub, prev, share, rate, dt, zone, a, b, center, rotation, aligned,
+               H, W, expo, quadric, linear, angular, lams, moving):
+    """The rows of :func:`_rows` and below them those of :func:`_sample_barriers` at the
+    points lams (n,) of the nearest pairs under ``zone`` (what :meth:`PseudoDistance.rows`
+    stacked from four kernels): the search along each link is :func:`segment._along` on the
+    segments a, b (L, 3) and the field's arrays (PairField.search_arrays)."""
+    h, J, h_t = _barriers(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound, S_last,
+                          dq, elapsed, lb, ub, prev, share, rate, dt)
+    cand = _nearest(S, zone, max_pairs)
+    S2, point, grad2 = _along(a, b, center, rotation, aligned, H, W, expo, quadric, cand, lams)
+    h2, J2, t2 = _sample_barriers(cand, lam, lams, S2, point, grad2, J_a, J_b, center, linear,
+                                  angular, moving, zone, bound, S, grad, rates, S_last, dq,
+                                  elapsed, lb, ub, prev, share, rate, dt)
+    k, k2, nv = h.shape[0], h2.shape[0], J_a.shape[2]
+    G = np.empty((k + k2, nv))
+    u = np.empty(k + k2)
+    for m in range(k + k2):
+        if m < k:
+            u[m] = rate * h[m] + h_t[m]
+            for n in range(nv):
+                G[m, n] = -J[m, n]
+        else:
+            u[m] = rate * h2[m - k] + t2[m - k]
+            for n in range(nv):
+                G[m, n] = -J2[m - k, n]
+    return G, u
 
 
 @kernel

@@ -32,7 +32,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -187,6 +187,13 @@ class PairField:
             w.center, w.rotation, w.aligned, self.H, self.W, self.expo, self.quadric,
             BISECTION_STEPS, NEWTON_STEPS, float(reach), self.ball, self.power)
         return PairState(S, lam, point, grad, S_min, exact, skipped, S_low)
+
+    def search_arrays(self) -> tuple[NDArray[Any], ...]:
+        """(center, rotation, aligned, H, W, expo, quadric): the world's poses and this
+        field's shapes, as :meth:`along`'s kernel reads them (for a kernel that searches
+        along links itself, PseudoDistance's rows near an obstacle)."""
+        w = self.world
+        return w.center, w.rotation, w.aligned, self.H, self.W, self.expo, self.quadric
 
     def along(self, a: NDArray[np.float64], b: NDArray[np.float64],
               pairs: NDArray[np.int64], lams: NDArray[np.float64]
