@@ -215,11 +215,12 @@ class PseudoDistance(Barrier):
         # near an obstacle: the extra points' search and rows in the same kernel (one call
         # instead of four, no stacking in Python: the slow cycles are these)
         world = state.world
-        return _rows_near(pairs.S, pairs.lam, pairs.grad, state.J_a, state.J_b,
-                          self._rates(state), float(self.activation), int(self.max_pairs),
-                          bounds, *ctx, min(float(self.points_zone), float(self.activation)),
-                          state.a, state.b, *state.field.search_arrays(), world.linear,
-                          world.angular, self._lams, bool(self.moving and world.moving))
+        args = (pairs.S, pairs.lam, pairs.grad, state.J_a, state.J_b, self._rates(state),
+                float(self.activation), int(self.max_pairs), bounds, *ctx,
+                min(float(self.points_zone), float(self.activation)), state.a, state.b,
+                *state.field.search_arrays(), world.linear, world.angular, self._lams,
+                bool(self.moving and world.moving))
+        return _rows_near(*args)
 
 
 _NO_LAST, _NO_STEP = np.zeros((0, 0)), np.zeros(0)  # no previous cycle

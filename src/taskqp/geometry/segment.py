@@ -32,7 +32,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -188,7 +188,10 @@ class PairField:
             BISECTION_STEPS, NEWTON_STEPS, float(reach), self.ball, self.power)
         return PairState(S, lam, point, grad, S_min, exact, skipped, S_low)
 
-    def search_arrays(self) -> tuple[NDArray[Any], ...]:
+    def search_arrays(self) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                     NDArray[np.bool_], NDArray[np.float64],
+                                     NDArray[np.float64], NDArray[np.float64],
+                                     NDArray[np.bool_]]:
         """(center, rotation, aligned, H, W, expo, quadric): the world's poses and this
         field's shapes, as :meth:`along`'s kernel reads them (for a kernel that searches
         along links itself, PseudoDistance's rows near an obstacle)."""
