@@ -482,7 +482,7 @@ def _lower_level(A_up, A, b, qdot, G, h, lb, ub, eps, rank_tol, relax
     n = A_up.shape[1]
     sv, _, V = svd(A_up)  # (Jacobi: LAPACK's set-up alone cost more, dense.svd)
     top = max(sv[0], 1.0) if sv.shape[0] else 1.0
-    r = 0
+    r = np.int64(0)  # (not the literal 0: complement would be compiled for that too)
     for s in sv:
         if s > rank_tol * top:
             r += 1
