@@ -38,8 +38,33 @@ def _beta(paper, q_prev, q, pair, world=None, t_prev=0.0, t=0.01):
     row = p.grad[li, oi] @ ((1 - lam) * s.J_a[li] + lam * s.J_b[li])
     raw = p.S[li, oi] - S_last[li, oi] - row @ dq - elapsed * rate[li, oi]
     got = pd._missed(row, li, oi, p.S, S_last, rate, dq, elapsed, no, no, s.dt) * s.dt
-    assert got == pytest.approx(max(raw, 0.0), abs=1e-15)
+    floor = pd.BETA_ROUNDING * (1.0 + abs(p.S[li, oi]))  # what rounding alone can leave
+    assert got == pytest.approx(max(raw - floor, 0.0), abs=1e-15)
     return raw
+
+
+def test_a_step_of_an_ulp_adds_no_curvature(paper):
+    """The first command of a reference that starts at rest is ~1e-17 rad/s: q moves by an ulp
+    in a joint or two, S by rounding. beta is then rounding, and the box's scaling (the
+    fastest next step / that step, squared) must not make it a barrier no command meets: the
+    sweep found it in 74 of 1000 scenes (an infeasible second cycle) when the kinematics'
+    last bit changed (taskqp.chain)."""
+    q = paper.q0.copy()
+    s = state_at(paper, q)
+    li, oi, _ = s.closest_pair()
+    s.finish()
+    q2 = q.copy()
+    q2[[1, 3]] = np.nextafter(q2[[1, 3]], np.inf)  # one ulp
+    s.begin(q2, 0.01, np.zeros(7), s.q_start)
+    S_last, dq, elapsed = s.last_step
+    assert 0 < np.abs(dq).max() < 1e-15
+    p, rate = s.pairs, s.pair_rates
+    lam = p.lam[li, oi]
+    row = p.grad[li, oi] @ ((1 - lam) * s.J_a[li] + lam * s.J_b[li])
+    S_noisy = p.S.copy()
+    S_noisy[li, oi] = S_last[li, oi] + row @ dq + 4e-16 * (1 + abs(S_last[li, oi]))  # rounding
+    lb, ub = -np.full(7, 0.5), np.full(7, 0.5)  # an acceleration box about rest at 50 rad/s^2
+    assert pd._missed(row, li, oi, S_noisy, S_last, rate, dq, elapsed, lb, ub, s.dt) == 0.0
 
 
 def _S(paper, q, pair, world=None, t=0.0):

@@ -221,7 +221,8 @@ def missed(row, li, oi, S, S_last, rates, dq, elapsed, lb, ub, dt):
     there), scaled to the fastest step along dq the box allows."""
     if S_last.size == 0:
         return 0.0
-    beta = S[li, oi] - S_last[li, oi] - row @ dq - elapsed * rates[li, oi]
+    beta = (S[li, oi] - S_last[li, oi] - row @ dq - elapsed * rates[li, oi]
+            - 1e-12 * (1 + abs(S[li, oi])))  # less rounding (pseudo_distance.BETA_ROUNDING)
     if beta <= 0:
         return 0.0
     top = np.maximum(np.abs(lb), np.abs(ub)) if lb.shape == dq.shape else None

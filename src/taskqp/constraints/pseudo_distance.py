@@ -224,6 +224,9 @@ class PseudoDistance(Barrier):
 
 
 _NO_LAST, _NO_STEP = np.zeros((0, 0)), np.zeros(0)  # no previous cycle
+#: what rounding can leave of the curvature term's beta, relative to 1 + |S| (:func:`_missed`);
+#: 1e-12 in S is ~1e-13 m of clearance at a 10 cm sphere
+BETA_ROUNDING = 1e-12
 
 
 @kernel
@@ -237,7 +240,12 @@ def _missed(row, li, oi, S, S_last, rates, dq, elapsed, lb, ub, dt):
     lin = 0.0
     for n in range(dq.shape[0]):
         lin += row[n] * dq[n]
-    beta = S[li, oi] - S_last[li, oi] - lin - elapsed * rates[li, oi]
+    # less what rounding alone can leave (S and S_last each good to a few ulps; steep
+    # hyperquadrics lose a few more): a step of an ulp or two (a command of ~1e-17 rad/s, the
+    # first cycle of a reference that starts at rest) leaves beta ~1e-16, which the scaling
+    # below would blow up by (its fastest step / that step)^2 into a barrier no command meets
+    beta = S[li, oi] - S_last[li, oi] - lin - elapsed * rates[li, oi] - BETA_ROUNDING * (
+        1.0 + abs(S[li, oi]))
     if beta <= 0.0:
         return 0.0
     if lb.shape[0] == dq.shape[0]:
