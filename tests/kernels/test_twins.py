@@ -606,6 +606,14 @@ def test_points_along_links_and_their_barriers(seed, L, n_obs, max_pairs, nv, n,
                                        rates, *last)
     close(got[0], np.vstack([G1, -J2]))
     close(got[1], np.concatenate([u1, 50.0 * h2 + t2]))  # 50: the rate in ``last``
+    got = pd._barriers_near(S_pair, lam_star, grad_pair, J_a, J_b, rates, 3.0, max_pairs,
+                            bound, *last, 2.0, a, b, center, rotation, aligned, H, 1.0 / H**2,
+                            expo, quadric, linear, angular, lams, moving)
+    h1, J1, t1 = twins.barriers(S_pair, lam_star, grad_pair, J_a, J_b, rates, 3.0, max_pairs,
+                                bound, *last)
+    for g, w in zip(got, (np.concatenate([h1, h2]), np.vstack([J1, J2]),
+                          np.concatenate([t1, t2])), strict=True):
+        close(g, w)
 
 
 @EX
@@ -670,7 +678,8 @@ TESTED = {
     "convex._project", "convex._level", "convex._segment_distance",
     "convex._capsule_clearances", "segment._along", "pseudo_distance._nearest",
     "pseudo_distance._sample_barriers", "pseudo_distance._link_row", "pseudo_distance._missed",
-    "pseudo_distance._braking", "pseudo_distance._rows_near", "dense.matmul", "dense.gram",
+    "pseudo_distance._braking", "pseudo_distance._rows_near",
+    "pseudo_distance._barriers_near", "dense.matmul", "dense.gram",
     "dense.matvec", "dense.tmatvec",
     "dense.spd_solve", "dense.svd", "dense.complement", "dense.pinv",
     "capsule_pairs._clamp01", "capsule_pairs._pairs", "self_collision._active",

@@ -159,68 +159,45 @@ class PseudoDistance(Barrier):
 
     def compute_barrier(self, state: CycleState
                         ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """(S - bound (k,), dS/dq (k, nv), dh/dt (k,)) of the nearest active pairs; dh/dt is
-        dS/dt less the curvature and braking terms (module docstring)."""
+        """(S - bound (k,), dS/dq (k, nv), dh/dt (k,)) of the nearest active pairs, and near an
+        obstacle of the extra points along their links; dh/dt is dS/dt less the curvature and
+        braking terms (module docstring)."""
+        near, args = self._args(state)
+        return _barriers_near(*args) if near else _barriers(*args)
+
+    def rows(self, state: CycleState) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The barrier rows of :meth:`compute_barrier` in one kernel (the hot path): the same
+        -dh/dq q_dot <= rate h + dh/dt as the base's generic rows, at the base's rate."""
+        near, args = self._args(state)
+        return _rows_near(*args) if near else _rows(*args)
+
+    def _args(self, state: CycleState) -> tuple[bool, tuple[Any, ...]]:
+        """(near, the kernels' arguments): near an obstacle (a pair inside the points' zone)
+        the extra points are searched and get rows in the same kernel (one call, no stacking
+        in Python: the slow cycles are these), else only the pairs at lambda* do."""
         pairs = state.pairs
-        bounds = self.pair_bounds(state.field)
-        ctx = self._context(state)
-        h, J, h_t = _barriers(pairs.S, pairs.lam, pairs.grad, state.J_a, state.J_b,
-                              self._rates(state), float(self.activation), int(self.max_pairs),
-                              bounds, *ctx)
-        if self._near(state):
-            h2, J2, t2 = self._samples(state, bounds, ctx)
-            h, J, h_t = np.concatenate([h, h2]), np.vstack([J, J2]), np.concatenate([h_t, t2])
-        return h, J, h_t
+        args: tuple[Any, ...] = (
+            pairs.S, pairs.lam, pairs.grad, state.J_a, state.J_b, self._rates(state),
+            float(self.activation), int(self.max_pairs), self.pair_bounds(state.field),
+            *self._context(state))
+        if not (self.points and pairs.S_low < min(float(self.points_zone),
+                                                  float(self.activation))):
+            return False, args
+        world = state.world
+        return True, (*args, min(float(self.points_zone), float(self.activation)), state.a,
+                      state.b, *state.field.search_arrays(), world.linear, world.angular,
+                      self._lams, bool(self.moving and world.moving))
 
     def _context(self, state: CycleState) -> tuple[Any, ...]:
-        """The kernels' last arguments: (S_last, dq, elapsed) of state.last_step (S_last (0, 0)
-        with curvature off), the command's box lb, ub (state.qdot_box), the previous
-        command (empty with braking off) and the braking share, the barrier rate [1/s] and
-        dt [s]."""
+        """The kernels' arguments after the pairs': (S_last, dq, elapsed) of state.last_step
+        (S_last (0, 0) with curvature off), the command's box lb, ub (state.qdot_box), the
+        previous command (empty with braking off) and the braking share, the barrier rate
+        [1/s] and dt [s]."""
         S_last, dq, elapsed = state.last_step if self.curvature else (_NO_LAST, _NO_STEP, 0.0)
         lb, ub = state.qdot_box
         prev = state.qdot_prev if self.braking else _NO_STEP
         return (S_last, dq, elapsed, lb, ub, prev, float(self.braking_share),
                 self.rate(state.dt), state.dt)
-
-    def _near(self, state: CycleState) -> bool:
-        """Whether any pair is inside the points' zone (else no extra point can have a row)."""
-        return bool(self.points) and state.pairs.S_low < min(float(self.points_zone),
-                                                             float(self.activation))
-
-    def _samples(self, state: CycleState, bounds: NDArray[np.float64], ctx: tuple[Any, ...]
-                 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """The barrier terms at the extra points of the nearest active pairs (ctx: this
-        cycle's :meth:`_context`)."""
-        pairs, world = state.pairs, state.world
-        cand = _nearest(pairs.S, min(float(self.points_zone), float(self.activation)),
-                        int(self.max_pairs))
-        S, point, grad = state.field.along(state.a, state.b, cand, self._lams)
-        return _sample_barriers(cand, pairs.lam, self._lams, S, point, grad, state.J_a,
-                                state.J_b, world.center, world.linear, world.angular,
-                                bool(self.moving and world.moving),
-                                min(float(self.points_zone), float(self.activation)), bounds,
-                                pairs.S, pairs.grad, self._rates(state), *ctx)
-
-    def rows(self, state: CycleState) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """The barrier rows of :meth:`compute_barrier` in one kernel (the hot path): the same
-        -dh/dq q_dot <= rate h + dh/dt as the base's generic rows, at the base's rate."""
-        pairs = state.pairs
-        bounds = self.pair_bounds(state.field)
-        ctx = self._context(state)
-        if not self._near(state):
-            return _rows(pairs.S, pairs.lam, pairs.grad, state.J_a, state.J_b,
-                         self._rates(state), float(self.activation), int(self.max_pairs),
-                         bounds, *ctx)
-        # near an obstacle: the extra points' search and rows in the same kernel (one call
-        # instead of four, no stacking in Python: the slow cycles are these)
-        world = state.world
-        args = (pairs.S, pairs.lam, pairs.grad, state.J_a, state.J_b, self._rates(state),
-                float(self.activation), int(self.max_pairs), bounds, *ctx,
-                min(float(self.points_zone), float(self.activation)), state.a, state.b,
-                *state.field.search_arrays(), world.linear, world.angular, self._lams,
-                bool(self.moving and world.moving))
-        return _rows_near(*args)
 
 
 _NO_LAST, _NO_STEP = np.zeros((0, 0)), np.zeros(0)  # no previous cycle
@@ -419,13 +396,13 @@ def _rows(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound, S_last, d
 
 
 @kernel
-def _rows_near(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound, S_last, dq,
-               elapsed, lb, ub, prev, share, rate, dt, zone, a, b, center, rotation, aligned,
-               H, W, expo, quadric, linear, angular, lams, moving):
-    """The rows of :func:`_rows` and below them those of :func:`_sample_barriers` at the
-    points lams (n,) of the nearest pairs under ``zone`` (what :meth:`PseudoDistance.rows`
-    stacked from four kernels): the search along each link is :func:`segment._along` on the
-    segments a, b (L, 3) and the field's arrays (PairField.search_arrays)."""
+def _barriers_near(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound, S_last, dq,
+                   elapsed, lb, ub, prev, share, rate, dt, zone, a, b, center, rotation,
+                   aligned, H, W, expo, quadric, linear, angular, lams, moving):
+    """h (m,), dh/dq (m, nv), dh/dt (m,) of :func:`_barriers` and below them those of
+    :func:`_sample_barriers` at the points lams (n,) of the nearest pairs under ``zone``: the
+    search along each link is :func:`segment._along` on the segments a, b (L, 3) and the
+    field's arrays (PairField.search_arrays)."""
     h, J, h_t = _barriers(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound, S_last,
                           dq, elapsed, lb, ub, prev, share, rate, dt)
     cand = _nearest(S, zone, max_pairs)
@@ -434,18 +411,22 @@ def _rows_near(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound, S_la
                                   angular, moving, zone, bound, S, grad, rates, S_last, dq,
                                   elapsed, lb, ub, prev, share, rate, dt)
     k, k2, nv = h.shape[0], h2.shape[0], J_a.shape[2]
-    G = np.empty((k + k2, nv))
-    u = np.empty(k + k2)
-    for m in range(k + k2):
-        if m < k:
-            u[m] = rate * h[m] + h_t[m]
-            for n in range(nv):
-                G[m, n] = -J[m, n]
-        else:
-            u[m] = rate * h2[m - k] + t2[m - k]
-            for n in range(nv):
-                G[m, n] = -J2[m - k, n]
-    return G, u
+    h_all, J_all, t_all = np.empty(k + k2), np.empty((k + k2, nv)), np.empty(k + k2)
+    h_all[:k], J_all[:k], t_all[:k] = h, J, h_t
+    h_all[k:], J_all[k:], t_all[k:] = h2, J2, t2
+    return h_all, J_all, t_all
+
+
+@kernel
+def _rows_near(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound, S_last, dq,
+               elapsed, lb, ub, prev, share, rate, dt, zone, a, b, center, rotation, aligned,
+               H, W, expo, quadric, linear, angular, lams, moving):
+    """G = -dh/dq, u = rate h + dh/dt of :func:`_barriers_near`."""
+    h, J, h_t = _barriers_near(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound,
+                               S_last, dq, elapsed, lb, ub, prev, share, rate, dt, zone, a, b,
+                               center, rotation, aligned, H, W, expo, quadric, linear,
+                               angular, lams, moving)
+    return as_rows(h, J, h_t, rate)
 
 
 @kernel

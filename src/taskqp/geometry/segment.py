@@ -203,10 +203,9 @@ class PairField:
               ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """S (k, n), the points (k, n, 3) [m] and dS/dx there (k, n, 3) at the positions
         lams (n,) along the link of each pair (flat indices link * O + obstacle, (k,))."""
-        w = self.world
         return _along(np.ascontiguousarray(a, dtype=np.float64),
-                      np.ascontiguousarray(b, dtype=np.float64), w.center, w.rotation,
-                      w.aligned, self.H, self.W, self.expo, self.quadric, pairs, lams)
+                      np.ascontiguousarray(b, dtype=np.float64), *self.search_arrays(), pairs,
+                      lams)
 
     def at_points(
         self, x: NDArray[np.float64], link: int, reach: float = math.inf
