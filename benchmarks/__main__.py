@@ -80,10 +80,12 @@ def case_floor(sc: taskqp.Scenario, reps: int) -> dict:
         return orig(self, H, g, G, h, lb, ub)
 
     qp_module.QPController._solve_first = capture
+    qp_module.QPController.compiled_cascade = False  # level 1's problems, in Python
     try:
         b = run_instrumented(sc, taskqp.load_stack("qp", sc), keep_states=True)
     finally:
         qp_module.QPController._solve_first = orig
+        qp_module.QPController.compiled_cascade = True
     joints = sorted({c.joint for c in robot.capsules} - {0})
     fid = robot.model.getFrameId(robot.ee_frame)
     model, data = robot.model, robot.data
@@ -260,6 +262,7 @@ def case_solvers(sc: taskqp.Scenario, reps: int) -> dict:
 
     qp_module.QPController._solve_first = first
     qp_module.QPController._solve = solve
+    qp_module.QPController.compiled_cascade = False  # each level's problem, in Python
     try:
         # no warm-up: its rehearsal's made-up problems (an infeasible level 1 among them)
         # are not the run's
@@ -267,6 +270,7 @@ def case_solvers(sc: taskqp.Scenario, reps: int) -> dict:
     finally:
         qp_module.QPController._solve_first = orig_first
         qp_module.QPController._solve = orig_solve
+        qp_module.QPController.compiled_cascade = True
     clock = time.perf_counter
     out: dict = {}
     for name, problems, warm in (("level1", level1, True), ("lower", lower, False)):

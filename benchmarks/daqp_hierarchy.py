@@ -34,6 +34,7 @@ from numpy.typing import NDArray
 
 from taskqp import Controller, Stack, World
 from taskqp.app.config import available, load_scenario, load_stack
+from taskqp.controllers import cascade as cascade_kernels
 from taskqp.controllers import qp as qpmod
 from taskqp.controllers.backends import BIG, make_backend
 from taskqp.controllers.stacking import stack_level
@@ -87,7 +88,7 @@ def record(scenario_name: str, every: int) -> list[Problem]:
 
 def cascade(ctrl: qpmod.QPController, p: Problem) -> tuple[NDArray[np.float64], bool]:
     """The command and whether level 1 was solved (else the controller would soften it)."""
-    H, g, _ = qpmod._normal_equations(p.A[0], p.b[0], ctrl.eps)
+    H, g, _ = cascade_kernels.normal_equations(p.A[0], p.b[0], ctrl.eps)
     x, ok = ctrl._solve_first(H, g, p.G, p.h, p.lb, p.ub)
     x2, _ = ctrl._solve_below(p.A[0], p.A[1], p.b[1], x, p.G, p.h, p.lb, p.ub)
     return (x if x2 is None else x2), ok

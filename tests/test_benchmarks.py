@@ -80,10 +80,10 @@ def test_self_pairs_benchmark_writes_its_table(tmp_path):
 
 def test_the_boundary_count_runs(tmp_path):
     """benchmarks.boundary: the kernels a cycle calls, counted by wrapping them; the default
-    stack's evaluate its pairs once a cycle and solve level 1's normal equations once."""
+    stack's evaluate its pairs once a cycle and solve its levels in one cascade call."""
     r = subprocess.run([sys.executable, "-m", "benchmarks.boundary", "--out", str(tmp_path)],
                        cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
     text = (tmp_path / "boundary.md").read_text()
     assert "| `geometry.segment._pairs` | 1.00 | 11 | 6 |" in text
-    assert "| `controllers.qp._normal_equations` | 1.00 |" in text
+    assert "| `controllers.cascade.cascade` | 1.00 |" in text

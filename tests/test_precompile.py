@@ -43,9 +43,11 @@ def test_types_round_trip_and_others_are_refused():
     for t in (types.float64, types.int64, types.boolean,
               types.Array(types.float64, 2, "C"), types.Array(types.float64, 2, "F"),
               types.Array(types.boolean, 1, "C"), types.Array(types.int64, 1, "C"),
-              types.Array(types.float64, 2, "C", readonly=True)):
+              types.Array(types.float64, 2, "C", readonly=True),
+              types.Array(types.int32, 1, "C"), types.UniTuple(types.int64, 2),
+              types.Tuple((types.int64, types.float64))):
         assert precompile.numba_type(precompile.describe(t)) == t
-    with pytest.raises(TypeError, match="float64, int64 and bool"):
+    with pytest.raises(TypeError, match="float64, int64, bool and tuples of them"):
         precompile.describe(types.complex128)
 
 

@@ -16,7 +16,7 @@ from taskqp.constraints import joint_position_limit as jpl
 from taskqp.constraints import joint_velocity_limit as jvl
 from taskqp.constraints import pseudo_distance as pd
 from taskqp.constraints import self_collision as sc
-from taskqp.controllers import projection, qp
+from taskqp.controllers import cascade, projection, qp
 from taskqp.geometry import capsule_pairs, segment
 from taskqp.tasks import repulsion, tracking
 
@@ -341,7 +341,7 @@ def test_normal_equations_finite_rows_inside(seed, k, n, bad):
     A, b = rng.normal(size=(k, n)), rng.normal(size=k)
     if bad and k:
         A[rng.integers(k), rng.integers(n)] = rng.choice([np.nan, np.inf])
-    got, want = qp._normal_equations(A, b, 1e-10), twins.normal_equations(A, b, 1e-10)
+    got, want = cascade.normal_equations(A, b, 1e-10), twins.normal_equations(A, b, 1e-10)
     if not bad:
         close(got[0], want[0])
         close(got[1], want[1])
@@ -351,7 +351,7 @@ def test_normal_equations_finite_rows_inside(seed, k, n, bad):
     x, G = rng.uniform(-1, 1, n), rng.normal(size=(3, n))
     h = G @ x + rng.normal(0, 0.1, 3)
     for tol in (0.0, 0.2):
-        assert qp._inside(x, G, h, lb, ub, tol) == twins.inside(x, G, h, lb, ub, tol)
+        assert cascade.inside(x, G, h, lb, ub, tol) == twins.inside(x, G, h, lb, ub, tol)
     # a row no command in the box can meet: h below the row's least value over the box
     h2 = h.copy()
     h2[rng.integers(3)] = -np.abs(G).sum(axis=1).max() - rng.uniform(0.0, 1.0) * (
@@ -368,7 +368,7 @@ def test_lower_level_and_rows(seed, n, k_up, k):
     A_up, A, b = rng.normal(size=(k_up, n)), rng.normal(size=(k, n)), rng.normal(size=k)
     qdot, G, h = rng.normal(size=n), rng.normal(size=(3, n)), rng.uniform(0, 2, 3)
     lb, ub = -rng.uniform(1, 3, n), rng.uniform(1, 3, n)
-    got = qp._lower_level(A_up, A, b, qdot, G, h, lb, ub, 1e-10, 1e-9, 1e-7)
+    got = cascade.lower_level(A_up, A, b, qdot, G, h, lb, ub, 1e-10, 1e-9, 1e-7)
     want = twins.lower_level(A_up, A, b, qdot, G, h, lb, ub, 1e-10, 1e-9, 1e-7)
     assert got[0].shape == want[0].shape
     if got[0].shape[1]:
@@ -377,7 +377,7 @@ def test_lower_level_and_rows(seed, n, k_up, k):
         if np.linalg.cond(want[1]) < 1e6:  # where the level's minimiser is well defined
             close(got[3], want[3], 1e-6)
             assert got[4] == want[4]
-        C, u = qp._lower_rows(G, h, got[0], qdot, lb, ub, 1e-7)
+        C, u = cascade.lower_rows(G, h, got[0], qdot, lb, ub, 1e-7)
         C2, u2 = twins.lower_rows(G, h, got[0], qdot, lb, ub, 1e-7)
         close(C, C2)
         close(u, u2)
@@ -670,9 +670,9 @@ TESTED = {
     "pseudo_distance._rows", "joint_velocity_limit._velocity_box",
     "joint_position_limit._position_box", "joint_acceleration_limit._acceleration_box",
     "joint_jerk_limit._jerk_box", "joint_jerk_limit._toward", "qp._within",
-    "qp._combine_boxes", "qp._binding", "qp._normal_equations", "qp._finite_rows", "qp._inside",
-    "qp._unreachable",
-    "qp._lower_level", "qp._lower_rows", "projection._project", "guard._bounds", "guard._apply",
+    "qp._combine_boxes", "qp._binding", "cascade.normal_equations", "qp._finite_rows",
+    "cascade.inside", "qp._unreachable", "cascade.lower_level", "cascade.lower_rows",
+    "projection._project", "guard._bounds", "guard._apply",
     "guard.brake_speed",
     "reference._circle", "state._pair_rates", "convex._coordinate", "convex._surface_scale",
     "convex._project", "convex._level", "convex._segment_distance",
@@ -685,6 +685,9 @@ TESTED = {
     "capsule_pairs._clamp01", "capsule_pairs._pairs", "self_collision._active",
     "self_collision._barriers", "self_collision._rows", "pseudo_distance.as_rows",
     "chain.points_and_jacobians",  # its twin is Pinocchio: tests/test_chain.py
+    "daqp_c.quadprog",  # its twin is DAQP's Python binding: tests/test_daqp_c.py
+    # the cascade and its parts: the QP controller's Python path, tests/controllers/test_cascade.py
+    "cascade.cascade", "cascade._first", "cascade._below", "cascade._finite",
 }
 
 

@@ -77,15 +77,20 @@ def describe(t: Any) -> list[Any]:
         return ["array", str(t.dtype), int(t.ndim), str(t.layout), not t.mutable]
     if str(t) in _SCALARS:
         return [str(t)]
+    if isinstance(t, types.BaseTuple):  # the cascade's level ends: a tuple of ints
+        return ["tuple", [describe(x) for x in t.types]]
     raise TypeError(f"a kernel argument of type {t} (taskqp kernels take arrays, float64, "
-                    "int64 and bool)")
+                    "int64, bool and tuples of them)")
 
 
 def numba_type(desc: list[Any]) -> Any:
     """The numba type :func:`describe` described."""
     from numba.core import types
 
-    scalar = {"float64": types.float64, "int64": types.int64, "bool": types.boolean}
+    scalar = {"float64": types.float64, "int64": types.int64, "int32": types.int32,
+              "bool": types.boolean}
+    if desc[0] == "tuple":
+        return types.Tuple.from_types([numba_type(d) for d in desc[1]])
     if desc[0] == "array":
         _, dtype, ndim, layout, readonly = desc
         return types.Array(scalar[dtype], ndim, layout, readonly=readonly)

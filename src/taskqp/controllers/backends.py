@@ -31,6 +31,7 @@ import qpsolvers
 from numpy.typing import NDArray
 
 from ..errors import SolverNotFound
+from . import daqp_c
 
 BIG = 1e20  #: "no bound": the bounds the controller passes are finite, inf becomes +-BIG
 
@@ -141,6 +142,10 @@ class DaqpBackend:
     def __init__(self, eps_abs: float = 1e-9, iter_limit: int = 1000) -> None:
         self.primal_tol = max(eps_abs, 1e-12)
         self.iter_limit = iter_limit
+        #: DAQP's settings for its C solver called from kernels (daqp_c); None: this DAQP's
+        #: struct layout is not known, and its Python binding is called
+        self.setting = (daqp_c.settings(self.primal_tol, iter_limit) if daqp_c.AVAILABLE
+                        else None)
         self._fixed: dict[tuple[int, int, int], tuple[NDArray, NDArray, NDArray]] = {}
 
     def _arrays(self, n: int, n_eq: int, n_in: int) -> tuple[NDArray, NDArray, NDArray]:
@@ -166,8 +171,12 @@ class DaqpBackend:
         else:
             rows = C
         bu[n + n_eq :] = u
-        x, _, flag, _ = daqp.solve(H, g, rows, bu, bl, sense, primal_tol=self.primal_tol,
-                                   iter_limit=self.iter_limit)
+        if self.setting is not None:
+            x, flag = daqp_c.quadprog(H, g, np.ascontiguousarray(rows), bu, bl, sense,
+                                      self.setting)
+        else:
+            x, _, flag, _ = daqp.solve(H, g, rows, bu, bl, sense, primal_tol=self.primal_tol,
+                                       iter_limit=self.iter_limit)
         # 1 optimal, 2 soft optimal; QPController._solve checks that x is finite
         return x, flag == 1 or flag == 2
 

@@ -20,6 +20,7 @@ changing what it preserves.
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -30,11 +31,12 @@ from numpy.typing import NDArray
 
 from .. import checks
 from ..constraints.base import Constraint
-from ..dense import complement, gram, matmul, matvec, spd_solve, svd, tmatvec
+from ..dense import spd_solve
 from ..kernels import kernel
 from ..tasks.base import Task
-from .backends import BIG, QPBackend, SolverFailure
+from .backends import BIG, DaqpBackend, QPBackend, SolverFailure
 from .base import LevelStatus, Solution, braked
+from .cascade import COMMAND, cascade, inside, lower_level, lower_rows, normal_equations
 from .stacking import Level, stack_level
 
 if TYPE_CHECKING:
@@ -63,6 +65,11 @@ class QPController:
             7-variable problems: tens of microseconds). None: no limit.
         clock: the time source [s] of the limit (tests give a fake one).
     """
+
+    #: solve the levels in one kernel (:mod:`~taskqp.controllers.cascade`) when the solver is
+    #: DAQP and there is no time limit; False: level by level in Python, the kernel's twin
+    #: (for a benchmark that captures each level's problem, or a debugger)
+    compiled_cascade: bool = True
 
     def __init__(
         self,
@@ -98,6 +105,8 @@ class QPController:
         self._nv = -1  # what the per-robot constants below were made for
         self._below: dict[int, NDArray[np.float64]] = {}  # a free box (+BIG) per null-space size
         self._free = False  # whether last cycle's level 1 met every constraint unconstrained
+        # DAQP's settings when the levels can be solved in one kernel (controllers.cascade)
+        self._setting = backend.setting if isinstance(backend, DaqpBackend) else None
 
     def _setup(self, nv: int) -> None:
         """Arrays that depend only on nv, made once."""
@@ -189,7 +198,7 @@ class QPController:
             # pass's command stands (counted)
             lb_y, ub_y = self._yield
             if (qdot is not None and status[0] == "solved"
-                    and not _inside(qdot, self._no_eq, self._no_b, lb_y, ub_y, self.active_tol)):
+                    and not inside(qdot, self._no_eq, self._no_b, lb_y, ub_y, self.active_tol)):
                 lb_s, ub_s = lb_y.copy(), ub_y.copy()
                 for c in self._boxes[self._n_hard:]:
                     c.approach(state, qdot, lb_s, ub_s)
@@ -205,7 +214,7 @@ class QPController:
                         lb, ub = lb_s, ub_s
                         break
             # the command leaves the jerk box: it gave way to the barriers or limits
-            relaxed = qdot is None or not _inside(qdot, self._no_eq, self._no_b, lb_y, ub_y,
+            relaxed = qdot is None or not inside(qdot, self._no_eq, self._no_b, lb_y, ub_y,
                                                   self.active_tol)
         if qdot is None or "braked" in status:  # nothing to solve, or level 1 failed: brake
             qdot = np.clip(np.zeros(self._nv), lb, ub)
@@ -221,6 +230,22 @@ class QPController:
         """Every level in turn within the rows G, h and the box lb, ub: (the command or
         None, each level's status, whether the time limit cut it short). ``rows`` caches
         each level's stacked rows for a second pass."""
+        if self.compiled_cascade and self._setting is not None and self.time_limit is None:
+            for i, level in enumerate(self.levels):
+                if rows[i] is None:
+                    A, b, _, kept = stack_level(level, state, feedforward=False)
+                    rows[i] = (A, b, kept)
+            every = [r for r in rows if r is not None]
+            # every level's rows in one array (a tuple of arrays would be typed by each one's
+            # layout and writeability), each level's end and kept rows as tuples of ints
+            ends = tuple(itertools.accumulate([r[0].shape[0] for r in every]))
+            x, codes, outcome, self._free = cascade(
+                np.concatenate([r[0] for r in every]), np.concatenate([r[1] for r in every]),
+                ends, tuple([r[2] for r in every]), G, h, lb, ub, self._free, self.eps,
+                self.rank_tol, self.relax, self._setting)
+            if outcome == COMMAND:
+                return x, [_STATUS[c] for c in codes.tolist()], False
+            # no level had rows, or level 1 failed: the ladder, below (the rows are stacked)
         qdot = None
         upper: list[NDArray[np.float64]] = []
         status: list[LevelStatus] = []
@@ -249,7 +274,7 @@ class QPController:
                     break
                 status.append("solved")
             else:
-                H, g, finite = _normal_equations(A, b, self.eps)
+                H, g, finite = normal_equations(A, b, self.eps)
                 x, level_ok = (self._solve_first(H, g, G, h, lb, ub) if finite
                                else (None, False))
                 if not level_ok and self._past(start):
@@ -290,7 +315,7 @@ class QPController:
             if A.shape[0] == 0:
                 continue
             if qdot is None:
-                H, g, _ = _normal_equations(A, b, self.eps)
+                H, g, _ = normal_equations(A, b, self.eps)
                 e0 = np.eye(1, nv)
                 G2 = np.vstack([G, e0, -e0])  # x_0 <= -0.5 and x_0 >= 0.5
                 h2 = np.concatenate([h, [-0.5, -0.5]])
@@ -324,7 +349,7 @@ class QPController:
                 return x, True
         x, ok = self._solve(H, g, self._no_eq, self._no_b, G, h, lb, ub, checked=True)
         # try the closed form next cycle only if this cycle's optimum touched nothing
-        self._free = ok and _inside(x, G, h, lb, ub, -self.relax)
+        self._free = ok and inside(x, G, h, lb, ub, -self.relax)
         return x, ok
 
     def _unconstrained(self, H, g, G, h, lb, ub, relax):
@@ -332,7 +357,7 @@ class QPController:
         widened by relax, else None. H is positive definite (eps I), so when the free
         minimiser is feasible it is the constrained optimum, exactly."""
         x = spd_solve(H, -g)  # (NaN where H is not positive definite to working precision)
-        if not _inside(x, G, h, lb, ub, relax):  # (False for NaN too)
+        if not inside(x, G, h, lb, ub, relax):  # (False for NaN too)
             return None
         return x
 
@@ -378,7 +403,7 @@ class QPController:
         True) when the levels above use every degree of freedom.
         """
         try:
-            Z, H, g, x, free = _lower_level(A_up, A, b, qdot, G, h, lb, ub, self.eps,
+            Z, H, g, x, free = lower_level(A_up, A, b, qdot, G, h, lb, ub, self.eps,
                                             self.rank_tol, self.relax)
         except np.linalg.LinAlgError:  # an SVD or solve that fails on a degenerate level
             return qdot, False
@@ -387,7 +412,7 @@ class QPController:
         if free:
                 return x, True
         k = Z.shape[1]
-        C, u = _lower_rows(G, h, Z, qdot, lb, ub, self.relax)
+        C, u = lower_rows(G, h, Z, qdot, lb, ub, self.relax)
         free_box = self._below.get(k)
         if free_box is None:
             free_box = self._below[k] = np.full(k, BIG)  # made once per null-space size
@@ -395,6 +420,10 @@ class QPController:
         z, ok = self._solve(H, g, np.zeros((0, k)), self._no_b, C, u, -free_box, free_box,
                             warm=False)
         return qdot + Z @ z, ok
+
+
+#: cascade's status codes as level statuses
+_STATUS: tuple[LevelStatus, ...] = ("solved", "skipped", "degraded")
 
 
 @kernel
@@ -460,88 +489,6 @@ def _binding(x, G, h, row_end, lbs, ubs, lb, ub, tol):
 
 
 @kernel
-def _normal_equations(A, b, eps):
-    """H = A^T A + eps I (n, n) and g = -A^T b (n,) of min |A x - b|^2 + eps |x|^2, and
-    whether A and b are finite."""
-    finite = True
-    for x in A.flat:
-        finite = finite and math.isfinite(x)
-    for x in b:
-        finite = finite and math.isfinite(x)
-    H = gram(A)
-    for i in range(H.shape[0]):
-        H[i, i] += eps
-    return H, -tmatvec(A, b), finite
-
-
-@kernel
-def _lower_level(A_up, A, b, qdot, G, h, lb, ub, eps, rank_tol, relax
-                 ):
-    """Null-space basis Z (n, k) of A_up, the level's H (k, k) and g (k,) in z, its free
-    minimiser x = qdot + Z z (n,), and whether x meets the constraints to within relax."""
-    n = A_up.shape[1]
-    sv, _, V = svd(A_up)  # (Jacobi: LAPACK's set-up alone cost more, dense.svd)
-    top = max(sv[0], 1.0) if sv.shape[0] else 1.0
-    r = np.int64(0)  # (not the literal 0: complement would be compiled for that too)
-    for s in sv:
-        if s > rank_tol * top:
-            r += 1
-    Z = complement(V, r)  # (n, k), orthonormal
-    k = n - r
-    if k == 0:
-        return Z, np.zeros((0, 0)), np.zeros(0), qdot, False
-    AZ = matmul(A, Z)
-    H = gram(AZ)
-    for i in range(k):
-        H[i, i] += eps
-    g = -tmatvec(AZ, b - matvec(A, qdot))
-    z = spd_solve(H, -g)  # (NaN where H is not positive definite: then x is not inside)
-    x = qdot + matvec(Z, z)
-    return Z, H, g, x, _inside(x, G, h, lb, ub, relax)
-
-
-@kernel
-def _lower_rows(G, h, Z, qdot, lb, ub, relax):
-    """The constraints in z: rows [G Z; Z; -Z] <= [h - G qdot; ub - qdot; qdot - lb], each
-    scaled to unit norm and widened by relax; rows z cannot move (a joint the levels above
-    fix completely) are left out."""
-    m, n, k = G.shape[0], Z.shape[0], Z.shape[1]
-    GZ = matmul(G, Z)
-    Gq = matvec(G, qdot)
-    C = np.empty((m + 2 * n, k))
-    u = np.empty(m + 2 * n)
-    rows = 0
-    for i in range(m + 2 * n):
-        norm2 = 0.0
-        for j in range(k):
-            if i < m:
-                c = GZ[i, j]
-            elif i < m + n:
-                c = Z[i - m, j]
-            else:
-                c = -Z[i - m - n, j]
-            C[rows, j] = c
-            norm2 += c * c
-        if norm2 <= 1e-18:
-            continue
-        if i < m:
-            ui = h[i] - Gq[i]
-        elif i < m + n:
-            ui = ub[i - m] - qdot[i - m]
-        else:
-            ui = qdot[i - m - n] - lb[i - m - n]
-        norm = math.sqrt(norm2)
-        for j in range(k):
-            C[rows, j] /= norm
-        # widened by relax in the rows' own units (as _inside checks a closed-form level) or,
-        # for a row longer than 1, by relax after normalising (a solver's tolerance scales
-        # with the row)
-        u[rows] = ui / norm + relax if norm >= 1.0 else (ui + relax) / norm
-        rows += 1
-    return C[:rows], u[:rows]
-
-
-@kernel
 def _unreachable(G, h, lb, ub, tol):
     """Whether some row r of G q_dot <= h (m, nv) cannot be met by any q_dot in the box
     lb <= q_dot <= ub (nv,): min over the box of G_r q_dot = sum_n min(G_rn lb_n, G_rn ub_n)
@@ -567,20 +514,5 @@ def _finite_rows(M, v, lb, ub):
             return False
     for j in range(lb.shape[0]):
         if not (math.isfinite(lb[j]) and math.isfinite(ub[j])):
-            return False
-    return True
-
-
-@kernel
-def _inside(x, G, h, lb, ub, tol):
-    """G x <= h + tol and lb - tol <= x <= ub + tol (False for NaN)."""
-    for i in range(G.shape[0]):
-        gx = 0.0
-        for j in range(x.shape[0]):
-            gx += G[i, j] * x[j]
-        if not gx - h[i] <= tol:
-            return False
-    for j in range(x.shape[0]):
-        if not (lb[j] - tol <= x[j] <= ub[j] + tol):
             return False
     return True
