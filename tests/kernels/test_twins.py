@@ -688,6 +688,8 @@ TESTED = {
     "daqp_c.quadprog",  # its twin is DAQP's Python binding: tests/test_daqp_c.py
     # the cascade and its parts: the QP controller's Python path, tests/controllers/test_cascade.py
     "cascade.cascade", "cascade._first", "cascade._below", "cascade._finite",
+    # Tracking's rows in one kernel: the base's methods, tests/tasks/test_tracking.py
+    "tracking._rows", "tracking._rows_field",
 }
 
 

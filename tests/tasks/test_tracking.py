@@ -47,3 +47,66 @@ def test_posture_initial_is_the_controllers_start(paper):
     ctrl.reset()
     assert np.allclose(ctrl.step(q_other, 0.0).qdot, 0.0)
     assert not np.allclose(ctrl.step(paper.q0, 0.0).qdot, 0.0)  # pulled back to q_other
+
+
+def _twin_states(sc, rng, n, moving):
+    """Pairs of fresh states at the same random (q, target, twists) near scenario sc's
+    start, the target put beside an obstacle so that the field acts."""
+    from taskqp.world import World
+
+    from ..conftest import state_at
+
+    out = []
+    for _ in range(n):
+        q = sc.q0 + rng.uniform(-0.3, 0.3, sc.robot.nq)
+        pair = []
+        for _ in range(2):
+            w = World(sc.obstacles_at(0.0))
+            if moving:
+                for o in w.shapes:
+                    w.set_pose(o.name, w.center[w.index(o.name)], linear=(0.3, -0.2, 0.1),
+                               angular=(0.0, 0.5, 1.0))
+            s = state_at(sc, q, 1.0, world=w)
+            pair.append(s)
+        x_ee = pair[0].x_ee
+        c = pair[0].world.center[rng.integers(len(pair[0].world))]
+        x_d = x_ee + rng.uniform(-0.05, 0.05, 3)
+        xd_dot = (c - x_ee) * rng.uniform(0.5, 3.0)  # towards an obstacle: the field acts
+        for s in pair:
+            s.set_target(x_d.copy(), xd_dot.copy())
+        out.append(pair)
+    return out
+
+
+def test_the_one_kernel_rows_are_the_base_methods_rows():
+    """Tracking.compute's kernel (feedback, the field at the end effector, its adjustment)
+    against the base's methods, Task.compute, on fresh states at the same inputs: the same
+    rows, the same nominal velocity and field adjustment left for the other tasks."""
+    import taskqp
+    from taskqp.tasks import DynamicRepulsion
+    from taskqp.tasks.base import Task
+
+    rng = np.random.default_rng(3)
+    acted = 0
+    for name, moving in (("paper_iiwa14", False), ("paper_iiwa14", True),
+                         ("panda_shelf", False), ("panda_shelf", True)):
+        sc = taskqp.load_scenario(name)
+        for cutoff, relative, cap in (("smooth", True, None), ("hard", False, 0.3)):
+            rep = DynamicRepulsion(beta=2.0, scale=0.05, threshold=3.0, cutoff=cutoff,
+                                   relative=relative)
+            for task in (Tracking(gain=AdaptiveGain(k=(400, 400, 400), k0=(50, 50, 50)),
+                                  repulsion=rep, max_feedback=cap),
+                         Tracking(gain=constant_gain(20.0), max_feedback=cap)):
+                for fast, base in _twin_states(sc, rng, 6, moving):
+                    got, want = task.compute(fast), Task.compute(task, base)
+                    assert got.A is fast.J_ee
+                    np.testing.assert_allclose(got.b, want.b, rtol=0, atol=1e-12)
+                    np.testing.assert_array_equal(got.b_ff, want.b_ff)
+                    np.testing.assert_allclose(task.nominal(fast), task.nominal(base),
+                                               rtol=0, atol=1e-12)
+                    if task.repulsion is not None:
+                        adj = fast.memoized(rep)
+                        np.testing.assert_allclose(adj, base.memoized(rep), rtol=0,
+                                                   atol=1e-12)
+                        acted += bool(np.any(adj != 0.0))
+    assert acted >= 10  # the field acted on enough of them to mean something

@@ -78,7 +78,7 @@ def describe(t: Any) -> list[Any]:
     if str(t) in _SCALARS:
         return [str(t)]
     if isinstance(t, types.BaseTuple):  # the cascade's level ends: a tuple of ints
-        return ["tuple", [describe(x) for x in t.types]]
+        return ["tuple", [describe(x) for x in t.types]]  # type: ignore[attr-defined]
     raise TypeError(f"a kernel argument of type {t} (taskqp kernels take arrays, float64, "
                     "int64, bool and tuples of them)")
 

@@ -11,9 +11,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..checks import real
 from ..errors import ConfigError
+from ..geometry.segment import _points  # (a kernel: the field's S at the end effector)
 from ..kernels import kernel
-from .base import Task
-from .repulsion import DynamicRepulsion
+from .base import Task, TaskTerm
+from .repulsion import DynamicRepulsion, _adjustment, _still
 
 if TYPE_CHECKING:
     from ..state import CycleState
@@ -93,6 +94,38 @@ class Tracking(Task):
             self.repulsion.drive = self
         self._nominal_key = object()  # the memo's key of this task's nominal velocity
 
+    def compute(self, state: CycleState) -> TaskTerm:
+        """The rows of the base's methods (eqs. 12, 22, 24, 26 and the field's eq. 20) in one
+        kernel, :func:`_rows`: for this class itself outside a strict controller, with no
+        field or a field this task drives at its nominal velocity. Anything else (a
+        subclass, whose methods may differ; a field that reads the measured velocity, or that
+        another task asked first this cycle) takes the base's methods, which are its twin
+        (tests/tasks/test_tracking.py)."""
+        rep = self.repulsion
+        if type(self) is not Tracking or state.read_only:
+            return super().compute(state)
+        cap = math.inf if self.max_feedback is None else float(self.max_feedback)
+        if rep is None:
+            b, nominal = _rows(state.x_ee, state.x_d, state.xd_dot, self.gain.k0,
+                               self.gain.k, cap)
+            state.memo(self._nominal_key, lambda s: nominal)
+            return TaskTerm(state.J_ee, b, b_ff=state.xd_dot)
+        w = state.world
+        if (type(rep) is not DynamicRepulsion or rep.velocity != "command" or rep.drive is not self
+                or len(w) == 0 or state.memoized(rep) is not None):
+            return super().compute(state)
+        f = state.field
+        link = state.n_links - 1  # the end effector inflated by the last link's radius
+        lin, ang = (w.linear, w.angular) if rep.relative or not w.moving else _still(len(w))
+        b, nominal, adj = _rows_field(
+            state.x_ee, state.x_d, state.xd_dot, self.gain.k0, self.gain.k, cap, w.center,
+            w.rotation, w.aligned, f.H, f.W, f.expo, f.quadric, float(state.reach), f.ball,
+            f.power, link, lin, ang, float(rep.beta), float(rep.threshold), float(rep.min_S),
+            rep.cutoff == "smooth", float(rep.scale), float(rep.max_speed))
+        state.memo(self._nominal_key, lambda s: nominal)
+        state.memo(rep, lambda s: adj)
+        return TaskTerm(state.J_ee, b, b_ff=state.xd_dot)
+
     def compute_error(self, state: CycleState) -> NDArray[np.float64]:
         return state.x_ee - state.x_d
 
@@ -138,3 +171,29 @@ def _feedback(e, k0, k, cap):
         for i in range(3):
             fb[i] *= scale
     return fb
+
+
+@kernel
+def _rows(x_ee, x_d, xd_dot, k0, k, cap):
+    """(b, nominal) (3,) [m/s] of Tracking without a field: the nominal velocity
+    xd_dot + K_e (x_d - x_ee) (eq. 22, K_e of eq. 26, capped at cap), which is b."""
+    nominal = xd_dot + _feedback(x_ee - x_d, k0, k, cap)
+    return nominal, nominal.copy()
+
+
+@kernel
+def _rows_field(x_ee, x_d, xd_dot, k0, k, cap, center, rotation, aligned, H, W, expo,
+                quadric, reach, ball, power, link, linear, angular, beta, threshold, min_S,
+                smooth, scale, max_speed):
+    """(b, nominal, Delta x_adj) (3,) [m/s] of Tracking with the field it drives: nominal =
+    xd_dot + K_e (x_d - x_ee) (eq. 22), the field's adjustment at the end effector at that
+    velocity (eq. 20: S and dS/dx there of every obstacle inflated by link ``link``'s radius,
+    as CycleState.ee_pseudo_distance, then DynamicRepulsion's _adjustment), b = their sum."""
+    nominal = xd_dot + _feedback(x_ee - x_d, k0, k, cap)
+    x = np.empty((1, 3))
+    x[0] = x_ee
+    S, grad = _points(x, center, rotation, aligned, H[link], W[link], expo, quadric, reach,
+                      ball[link], power)
+    adj = _adjustment(x_ee, nominal, S[0], grad[0], center, linear, angular, beta, threshold,
+                      min_S, smooth, scale, max_speed)
+    return nominal + adj, nominal, adj
