@@ -636,7 +636,8 @@ def test_capsule_pairs_and_self_collision_rows(seed, L, nv, max_pairs, kind):
     close(np.linalg.norm(got[3] - got[4], axis=1), np.linalg.norm(want[3] - want[4], axis=1),
           1e-7)
     assert np.all((got[1] >= 0) & (got[1] <= 1) & (got[2] >= 0) & (got[2] <= 1))
-    c, s, t, _, _, n = got
+    c, s, t, _, _, n, low = got
+    assert low == (c.min() if c.shape[0] else np.inf)
     J_a, J_b = rng.normal(size=(L, 3, nv)), rng.normal(size=(L, 3, nv))
     J_a[0] = J_b[0] = J_a[1] = J_b[1] = 0.0  # capsules no joint moves: pair 0-1 is dropped
     close(sc._active(c, 0.2, max_pairs), twins.self_active(c, 0.2, max_pairs))

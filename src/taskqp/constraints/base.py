@@ -60,6 +60,12 @@ class Constraint(ABC):  # noqa: B024 (a constraint overrides rows(), box() or bo
         this constraint wants (the jerk limit: without overshooting it). Default: nothing."""
         return None
 
+    def rehearse(self, state: CycleState) -> None:
+        """Call, once, what :meth:`rows` calls only on some cycles (a kernel it skips while
+        nothing is near), so that a warm-up compiles it (:mod:`taskqp.rehearsal`). Default:
+        nothing."""
+        return None
+
 
 class Barrier(Constraint):
     """A constraint h(q, t) >= 0 kept by the discrete-time barrier of this module.
@@ -91,3 +97,17 @@ class Barrier(Constraint):
         if h_t is not None:
             u += h_t
         return -J, u
+
+
+_NO_ROWS: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
+
+
+def no_rows(nv: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(G (0, nv), h (0,)), made once per nv (a barrier constraint's rows when no pair is
+    active; read-only)."""
+    got = _NO_ROWS.get(nv)
+    if got is None:
+        G, h = np.zeros((0, nv)), np.zeros(0)
+        G.flags.writeable = h.flags.writeable = False
+        got = _NO_ROWS[nv] = (G, h)
+    return got

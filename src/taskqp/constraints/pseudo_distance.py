@@ -43,7 +43,7 @@ from ..checks import real
 from ..errors import ConfigError
 from ..geometry.segment import _along  # (a kernel: called from _rows_near)
 from ..kernels import kernel
-from .base import Barrier
+from .base import Barrier, no_rows
 
 DEFAULT_MARGIN = 0.005  # [m] beyond the link's radius
 
@@ -167,9 +167,22 @@ class PseudoDistance(Barrier):
 
     def rows(self, state: CycleState) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The barrier rows of :meth:`compute_barrier` in one kernel (the hot path): the same
-        -dh/dq q_dot <= rate h + dh/dt as the base's generic rows, at the base's rate."""
+        -dh/dq q_dot <= rate h + dh/dt as the base's generic rows, at the base's rate. No
+        rows, without the kernel, while every pair is at or above the activation (S_low: the
+        least S, exact or the broad phase's bound)."""
+        if state.pairs.S_low >= self.activation:
+            return no_rows(state.robot.nv)
         near, args = self._args(state)
         return _rows_near(*args) if near else _rows(*args)
+
+    def rehearse(self, state: CycleState) -> None:
+        """The rows' kernel at this state, which :meth:`rows` skips while every pair is clear
+        (the one near an obstacle is met when the rehearsal brings one in)."""
+        near, args = self._args(state)
+        if near:
+            _rows_near(*args)
+        else:
+            _rows(*args)
 
     def _args(self, state: CycleState) -> tuple[bool, tuple[Any, ...]]:
         """(near, the kernels' arguments): near an obstacle (a pair inside the points' zone)

@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 from ..checks import real
 from ..errors import ConfigError
 from ..kernels import kernel
-from .base import Barrier
+from .base import Barrier, no_rows
 from .pseudo_distance import _braking, _nearest, as_rows
 
 if TYPE_CHECKING:
@@ -92,11 +92,16 @@ class SelfCollision(Barrier):
         return _barriers(*self._args(state))
 
     def rows(self, state: CycleState) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """-dc/dq q_dot <= rate h + dh/dt, in one kernel (the hot path)."""
-        if not len(state.robot.self_pairs):
-            nv = state.robot.nv
-            return np.zeros((0, nv)), np.zeros(0)
+        """-dc/dq q_dot <= rate h + dh/dt, in one kernel (the hot path); no rows, without the
+        kernel, while every pair is clear of the activation (most cycles)."""
+        if not len(state.robot.self_pairs) or state.self_pairs.low >= self.activation:
+            return no_rows(state.robot.nv)
         return _rows(*self._args(state))
+
+    def rehearse(self, state: CycleState) -> None:
+        """The rows' kernel, which :meth:`rows` skips while every pair is clear."""
+        if len(state.robot.self_pairs):
+            _rows(*self._args(state))
 
     def active_pairs(self, state: CycleState) -> NDArray[np.int64]:
         """Indices into robot.self_pairs of the pairs that get a row this cycle."""

@@ -20,7 +20,6 @@ changing what it preserves.
 
 from __future__ import annotations
 
-import itertools
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -231,18 +230,25 @@ class QPController:
         None, each level's status, whether the time limit cut it short). ``rows`` caches
         each level's stacked rows for a second pass."""
         if self.compiled_cascade and self._setting is not None and self.time_limit is None:
+            As, bs, ends, keeps = [], [], [], []
+            end = 0
             for i, level in enumerate(self.levels):
-                if rows[i] is None:
-                    A, b, _, kept = stack_level(level, state, feedforward=False)
-                    rows[i] = (A, b, kept)
-            every = [r for r in rows if r is not None]
+                got = rows[i]
+                if got is None:
+                    A, b, _, k = stack_level(level, state, feedforward=False)
+                    got = rows[i] = (A, b, k)
+                As.append(got[0])
+                bs.append(got[1])
+                end += got[0].shape[0]
+                ends.append(end)
+                keeps.append(got[2])
             # every level's rows in one array (a tuple of arrays would be typed by each one's
             # layout and writeability), each level's end and kept rows as tuples of ints
-            ends = tuple(itertools.accumulate([r[0].shape[0] for r in every]))
             x, codes, outcome, self._free = cascade(
-                np.concatenate([r[0] for r in every]), np.concatenate([r[1] for r in every]),
-                ends, tuple([r[2] for r in every]), G, h, lb, ub, self._free, self.eps,
-                self.rank_tol, self.relax, self._setting)
+                np.concatenate(As) if len(As) > 1 else np.ascontiguousarray(As[0]),
+                np.concatenate(bs) if len(bs) > 1 else np.ascontiguousarray(bs[0]),
+                tuple(ends), tuple(keeps), G, h, lb, ub, self._free, self.eps, self.rank_tol,
+                self.relax, self._setting)
             if outcome == COMMAND:
                 return x, [_STATUS[c] for c in codes.tolist()], False
             # no level had rows, or level 1 failed: the ladder, below (the rows are stacked)
@@ -303,10 +309,13 @@ class QPController:
     def rehearse(self, state: CycleState) -> None:
         """The paths a cycle takes only now and then, once, with this stack's own rows at
         ``state`` (a scratch controller's last cycle, :mod:`taskqp.rehearsal`), so that the
-        kernels see the array types of the loop: a level 1 made infeasible by two added rows
+        kernels see the array types of the loop: each row constraint's own rare kernels
+        (:meth:`Constraint.rehearse`), a level 1 made infeasible by two added rows
         (the ladder's softened solve), and each lower level with a row added that its free
         minimiser breaks (its rows in z, a cold solve)."""
         G, h, lb, ub = self.constraint_rows(state)
+        for c in self._rows:
+            c.rehearse(state)  # kernels rows() skips while nothing is near
         nv = self._nv
         qdot: NDArray[np.float64] | None = None
         upper: list[NDArray[np.float64]] = []

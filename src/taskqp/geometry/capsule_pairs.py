@@ -21,6 +21,7 @@ to zero: the row is then 0 <= rate * c < 0, infeasible, and the QP's ladder take
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,6 +41,7 @@ class SelfPairState:
         s, t: (P,) the closest points' positions along capsule i and capsule j, in [0, 1].
         p, q: (P, 3) the closest points on the two axes [m].
         normal: (P, 3) unit vector from q to p (zero where the axes cross).
+        low: the least clearance [m] (inf without pairs; NaN clearances left out).
     """
 
     clearance: NDArray[np.float64]
@@ -48,14 +50,15 @@ class SelfPairState:
     p: NDArray[np.float64]
     q: NDArray[np.float64]
     normal: NDArray[np.float64]
+    low: float = math.inf
 
 
 def evaluate(a: NDArray[np.float64], b: NDArray[np.float64], first: NDArray[np.int64],
              second: NDArray[np.int64], radius: NDArray[np.float64]) -> SelfPairState:
     """The pairs (first[k], second[k]) (P,) of capsules with endpoints a, b (L, 3) [m] and
     radii (L,) [m]."""
-    c, s, t, p, q, n = _pairs(a, b, first, second, radius)
-    return SelfPairState(c, s, t, p, q, n)
+    c, s, t, p, q, n, low = _pairs(a, b, first, second, radius)
+    return SelfPairState(c, s, t, p, q, n, low)
 
 
 @kernel
@@ -65,8 +68,8 @@ def _clamp01(x):
 
 @kernel
 def _pairs(a, b, first, second, radius):
-    """(clearance, s, t, p, q, normal) of every pair: Ericson's closest points of two
-    segments (module docstring)."""
+    """(clearance, s, t, p, q, normal, the least clearance) of every pair: Ericson's closest
+    points of two segments (module docstring)."""
     P = first.shape[0]
     clear = np.empty(P)
     ss = np.empty(P)
@@ -74,6 +77,7 @@ def _pairs(a, b, first, second, radius):
     ps = np.empty((P, 3))
     qs = np.empty((P, 3))
     ns = np.zeros((P, 3))
+    low = np.inf
     for k in range(P):
         i, j = first[k], second[k]
         d1 = b[i] - a[i]
@@ -111,5 +115,7 @@ def _pairs(a, b, first, second, radius):
             for m in range(3):
                 ns[k, m] /= dist
         clear[k] = dist - radius[i] - radius[j]
+        if clear[k] < low:
+            low = clear[k]
         ss[k], ts[k] = s, t
-    return clear, ss, ts, ps, qs, ns
+    return clear, ss, ts, ps, qs, ns, low
