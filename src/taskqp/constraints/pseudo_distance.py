@@ -425,8 +425,12 @@ def _barriers_near(S, lam, grad, J_a, J_b, rates, activation, max_pairs, bound, 
                                   elapsed, lb, ub, prev, share, rate, dt)
     k, k2, nv = h.shape[0], h2.shape[0], J_a.shape[2]
     h_all, J_all, t_all = np.empty(k + k2), np.empty((k + k2, nv)), np.empty(k + k2)
-    h_all[:k], J_all[:k], t_all[:k] = h, J, h_t
-    h_all[k:], J_all[k:], t_all[k:] = h2, J2, t2
+    # (loops: slice assignment brings numba's shape-check messages, seconds to compile)
+    for r in range(k + k2):
+        src_h, src_J, src_t, i = (h, J, h_t, r) if r < k else (h2, J2, t2, r - k)
+        h_all[r], t_all[r] = src_h[i], src_t[i]
+        for n in range(nv):
+            J_all[r, n] = src_J[i, n]
     return h_all, J_all, t_all
 
 

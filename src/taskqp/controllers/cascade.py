@@ -61,12 +61,14 @@ def cascade(A_all, b_all, ends, kept, G, h, lb, ub, free, eps, rank_tol, relax, 
     have = False
     for i in range(L):
         start = ends[i - 1] if i else 0
-        A, b = A_all[start:ends[i]], b_all[start:ends[i]]
-        if A.shape[0] == 0:
+        if ends[i] == start:
             continue
+        # copies, C-ordered: the kernels below are then the ones the Python path calls (a
+        # slice is typed by its layout, and each layout is a compile of its own)
+        A, b = A_all[start:ends[i]].copy(), b_all[start:ends[i]].copy()
         if have:
-            x, k, ok = _below(upper[:r_up], A, b, qdot, G, h, lb, ub, eps, rank_tol, relax,
-                              setting)
+            x, k, ok = _below(upper[:r_up].copy(), A, b, qdot, G, h, lb, ub, eps, rank_tol,
+                              relax, setting)
             if k == 0:  # the levels above use every degree of freedom
                 break
             if not ok:
@@ -82,8 +84,10 @@ def cascade(A_all, b_all, ends, kept, G, h, lb, ub, free, eps, rank_tol, relax, 
         status[i] = SOLVED
         qdot = x
         have = True
-        for r in range(kept[i]):
-            upper[r_up] = A[r]
+        for r in range(kept[i]):  # (loops, not slices: numba's shape checks take seconds to
+            # compile)
+            for c in range(nv):
+                upper[r_up, c] = A[r, c]
             r_up += 1
     return qdot, status, COMMAND if have else NO_ROWS, free
 
@@ -97,8 +101,10 @@ def _first(H, g, G, h, lb, ub, free, relax, setting):
             return x, True, True
     n, m = H.shape[0], G.shape[0]
     bu, bl = np.empty(n + m), np.empty(n + m)
-    bu[:n], bl[:n] = ub, lb
-    bu[n:], bl[n:] = h, -BIG
+    for j in range(n):
+        bu[j], bl[j] = ub[j], lb[j]
+    for r in range(m):
+        bu[n + r], bl[n + r] = h[r], -BIG
     x, flag = quadprog(H, g, G, bu, bl, np.zeros(n + m, dtype=np.int32), setting)
     ok = (flag == 1 or flag == 2) and _finite(x)
     return x, ok, ok and inside(x, G, h, lb, ub, -relax)
@@ -117,7 +123,8 @@ def _below(A_up, A, b, qdot, G, h, lb, ub, eps, rank_tol, relax, setting):
     C, u = lower_rows(G, h, Z, qdot, lb, ub, relax)
     m = k + u.shape[0]
     bu, bl = np.full(m, BIG), np.full(m, -BIG)
-    bu[k:] = u
+    for r in range(u.shape[0]):
+        bu[k + r] = u[r]
     z, flag = quadprog(H, g, np.ascontiguousarray(C), bu, bl, np.zeros(m, dtype=np.int32),
                        setting)
     return qdot + matvec(Z, z), k, (flag == 1 or flag == 2) and _finite(z)

@@ -269,6 +269,7 @@ class QPController:
             if A.shape[0] == 0:
                 status.append("skipped")
                 continue
+            A = _writable(A)
             if qdot is not None:
                 A_up = upper[0] if len(upper) == 1 else np.vstack(upper)
                 x, level_ok = self._solve_below(A_up, A, b, qdot, G, h, lb, ub)
@@ -323,6 +324,7 @@ class QPController:
             A, b, _, kept = stack_level(level, state, feedforward=False)
             if A.shape[0] == 0:
                 continue
+            A = _writable(A)
             if qdot is None:
                 H, g, _ = normal_equations(A, b, self.eps)
                 e0 = np.eye(1, nv)
@@ -429,6 +431,13 @@ class QPController:
         z, ok = self._solve(H, g, np.zeros((0, k)), self._no_b, C, u, -free_box, free_box,
                             warm=False)
         return qdot + Z @ z, ok
+
+
+def _writable(A: NDArray[np.float64]) -> NDArray[np.float64]:
+    """A, or a copy of a task's frozen rows: the level kernels are compiled for writable
+    arrays (what the compiled cascade passes them), and a read-only one would be a second
+    compile of each."""
+    return A if A.flags.writeable else A.copy()
 
 
 #: cascade's status codes as level statuses

@@ -191,7 +191,8 @@ def _rows_field(x_ee, x_d, xd_dot, k0, k, cap, center, rotation, aligned, H, W, 
     as CycleState.ee_pseudo_distance, then DynamicRepulsion's _adjustment), b = their sum."""
     nominal = xd_dot + _feedback(x_ee - x_d, k0, k, cap)
     x = np.empty((1, 3))
-    x[0] = x_ee
+    for i in range(3):
+        x[0, i] = x_ee[i]
     S, grad = _points(x, center, rotation, aligned, H[link], W[link], expo, quadric, reach,
                       ball[link], power)
     adj = _adjustment(x_ee, nominal, S[0], grad[0], center, linear, angular, beta, threshold,
