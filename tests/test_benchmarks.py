@@ -87,3 +87,16 @@ def test_the_boundary_count_runs(tmp_path):
     text = (tmp_path / "boundary.md").read_text()
     assert "| `geometry.segment._pairs` | 1.00 | 11 | 6 |" in text
     assert "| `controllers.cascade.cascade` | 1.00 |" in text
+
+
+def test_the_tail_benchmark_runs(tmp_path):
+    """benchmarks.tail: the paper run's cycle times by collector mode and by whether a pair is
+    near, from one run each."""
+    out = tmp_path / "tail.md"
+    r = subprocess.run([sys.executable, "-m", "benchmarks.tail", "--runs", "1", "--out",
+                        str(out)], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    text = out.read_text()
+    for mode in ("collector on", "collector off", "collector frozen"):
+        assert f"| {mode} |" in text
+    assert "The 20 slowest cycles" in text
