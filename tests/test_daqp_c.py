@@ -79,3 +79,21 @@ def test_a_strided_array_is_refused():
     with pytest.raises(ValueError, match="C-contiguous"):
         daqp_c.quadprog(H, np.zeros(2), np.zeros((0, 2)), np.ones(2), -np.ones(2),
                         np.zeros(2, dtype=np.int32), daqp_c.settings(1e-9, 10))
+
+
+def test_the_process_check_passes_and_the_backend_uses_the_kernel():
+    from taskqp.controllers.backends import DaqpBackend
+
+    assert daqp_c.agrees()
+    assert DaqpBackend().setting is not None
+
+
+def test_a_check_that_disagrees_turns_the_kernel_off(monkeypatch):
+    from taskqp.controllers.backends import DaqpBackend
+
+    monkeypatch.setattr(daqp_c, "_AGREES", [False])
+    backend = DaqpBackend()
+    assert backend.setting is None  # the Python binding, and the Python cascade
+    x, ok = backend.solve(np.eye(2), np.array([-1.0, -1.0]), np.zeros((0, 2)), np.zeros(0),
+                          np.zeros((0, 2)), np.zeros(0), -np.ones(2), np.full(2, 0.5))
+    assert ok and np.allclose(x, 0.5)

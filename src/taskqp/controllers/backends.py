@@ -144,7 +144,7 @@ class DaqpBackend:
         self.iter_limit = iter_limit
         #: DAQP's settings for its C solver called from kernels (daqp_c); None: this DAQP's
         #: struct layout is not known, and its Python binding is called
-        self.setting = (daqp_c.settings(self.primal_tol, iter_limit) if daqp_c.AVAILABLE
+        self.setting = (daqp_c.settings(self.primal_tol, iter_limit) if daqp_c.agrees()
                         else None)
         self._fixed: dict[tuple[int, int, int], tuple[NDArray, NDArray, NDArray]] = {}
 

@@ -17,9 +17,10 @@ The structs are filled as words in int64 buffers, by the layout of DAQP 0.11:
 
 (the fields after these are left zero: no hierarchy, a plain QP). Another DAQP version may lay
 them out otherwise, so :data:`AVAILABLE` is False unless the installed one is 0.11, and the
-callers then use the Python binding. ``tests/test_daqp_c.py`` holds :func:`quadprog` to
-``daqp.solve`` (the same C code: equal to the last bit) on random feasible, infeasible and
-degenerate problems.
+back-end checks once a process that the kernel and ``daqp.solve`` agree on three small
+problems (:func:`agrees`); otherwise the callers use the Python binding.
+``tests/test_daqp_c.py`` holds :func:`quadprog` to ``daqp.solve`` (the same C code: equal to
+the last bit) on random feasible, infeasible and degenerate problems.
 """
 
 from __future__ import annotations
@@ -39,7 +40,8 @@ from ..kernels import kernel
 #: the DAQP releases whose struct layout this module was written for
 LAYOUT_VERSIONS = ("0.11.",)
 
-#: whether the C solver can be called from kernels (else the Python binding is used)
+#: whether the C solver can be called from kernels (else the Python binding is used); see also
+#: :func:`agrees`, which the back-end asks once a process
 AVAILABLE = version("daqp").startswith(LAYOUT_VERSIONS)
 
 _WORDS = 32  # 256 bytes per struct buffer: more than DAQP 0.11's largest (settings, 136)
@@ -102,3 +104,34 @@ def quadprog(H, f, A, bupper, blower, sense, setting):
     if counts[0] != n:  # (reads problem after the call: it lives until the solver is done)
         flag = -100
     return out[:n], flag
+
+
+_AGREES: list[bool] = []
+
+
+def agrees() -> bool:
+    """Whether :func:`quadprog` gives what ``daqp.solve`` gives (x to the last bit, the same
+    exit flag) on three small problems, one with an active bound and an active row, one with
+    an equality, one infeasible: the struct layout checked on this process's DAQP, once (a
+    0.11 release laid out otherwise would show here rather than in a command). False also
+    when the layout is not known (:data:`AVAILABLE`)."""
+    if _AGREES:
+        return _AGREES[0]
+    ok = AVAILABLE
+    if ok:
+        setting = settings(1e-9, 1000)
+        H = np.array([[2.0, 0.5, 0.0], [0.5, 1.0, 0.2], [0.0, 0.2, 3.0]])
+        f = np.array([-4.0, 1.0, -2.0])
+        A = np.array([[1.0, 1.0, 0.0], [0.0, -1.0, 1.0]])
+        for bu, bl, sense in (
+                ([0.8, 2.0, 2.0, 1.0, 0.5], [-2.0, -2.0, -2.0, -1e20, -1e20], [0, 0, 0, 0, 0]),
+                ([2.0, 2.0, 2.0, 0.3, 0.5], [-2.0, -2.0, -2.0, 0.3, -1e20], [0, 0, 0, 5, 0]),
+                ([2.0, 2.0, 2.0, -5.0, 0.5], [-2.0, -2.0, -2.0, -1e20, -1e20], [0, 0, 0, 0, 0])):
+            u, lo = np.array(bu), np.array(bl)
+            sn = np.array(sense, dtype=np.int32)
+            x_py, _, flag_py, _ = daqp.solve(H, f, A, u.copy(), lo.copy(), sn.copy(),
+                                              primal_tol=1e-9, iter_limit=1000)
+            x, flag = quadprog(H, f, A, u, lo, sn, setting)
+            ok = ok and flag == flag_py and (flag < 1 or bool(np.array_equal(x, x_py)))
+    _AGREES.append(ok)
+    return ok
