@@ -691,6 +691,7 @@ TESTED = {
     "cascade.cascade", "cascade._first", "cascade._below", "cascade._finite",
     # Tracking's rows in one kernel: the base's methods, tests/tasks/test_tracking.py
     "tracking._rows", "tracking._rows_field",
+    "posture._pull",  # Posture's rows: the base's methods, tests/tasks/test_posture.py
 }
 
 

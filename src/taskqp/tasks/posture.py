@@ -11,7 +11,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..checks import real
 from ..errors import ConfigError
-from .base import Task
+from ..kernels import kernel
+from .base import Task, TaskTerm
 
 if TYPE_CHECKING:
     from ..state import CycleState
@@ -73,6 +74,16 @@ class Posture(Task):
         self._A.flags.writeable = False
         self._robot = robot
 
+    def compute(self, state: CycleState) -> TaskTerm:
+        """The base's rows, b = -gain e, in one kernel for this class itself outside a strict
+        controller (a subclass's own methods take the base's path, the twin:
+        tests/tasks/test_posture.py)."""
+        if type(self) is not Posture or state.read_only:
+            return super().compute(state)
+        self._constants(state)
+        q_ref = state.q_start if self._q_ref is None else self._q_ref
+        return TaskTerm(self._A, _pull(state.q, q_ref, self._scale, float(self.gain)))
+
     def compute_error(self, state: CycleState) -> NDArray[np.float64]:
         """(q - q_ref) / range (nq,), every joint counted alike."""
         self._constants(state)
@@ -117,3 +128,21 @@ class Damping(Task):
 
     def compute_feedforward(self, state: CycleState) -> NDArray[np.float64] | None:
         return self._zero  # q_dot ~ 0 (made once with the Jacobian)
+
+    def compute(self, state: CycleState) -> TaskTerm:
+        """The base's rows (I, 0), made once, for this class itself outside a strict
+        controller."""
+        if type(self) is not Damping or state.read_only:
+            return super().compute(state)
+        A = self.compute_jacobian(state)
+        return TaskTerm(A, self._zero)  # type: ignore[arg-type]
+
+
+@kernel
+def _pull(q, q_ref, scale, gain):
+    """b = -gain e (n,) with e = scale (q - q_ref), Posture's error, in the base's order of
+    operations (the same numbers as Task.compute's)."""
+    b = np.empty(q.shape[0])
+    for j in range(q.shape[0]):
+        b[j] = -gain * (scale[j] * (q[j] - q_ref[j]))
+    return b
