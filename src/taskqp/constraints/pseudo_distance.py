@@ -172,17 +172,16 @@ class PseudoDistance(Barrier):
         least S, exact or the broad phase's bound)."""
         if state.pairs.S_low >= self.activation:
             return no_rows(state.robot.nv)
-        near, args = self._args(state)
-        return _rows_near(*args) if near else _rows(*args)
+        return self._kernel_rows(state)
 
     def rehearse(self, state: CycleState) -> None:
         """The rows' kernel at this state, which :meth:`rows` skips while every pair is clear
         (the one near an obstacle is met when the rehearsal brings one in)."""
+        self._kernel_rows(state)
+
+    def _kernel_rows(self, state: CycleState) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         near, args = self._args(state)
-        if near:
-            _rows_near(*args)
-        else:
-            _rows(*args)
+        return _rows_near(*args) if near else _rows(*args)
 
     def _args(self, state: CycleState) -> tuple[bool, tuple[Any, ...]]:
         """(near, the kernels' arguments): near an obstacle (a pair inside the points' zone)
@@ -193,13 +192,13 @@ class PseudoDistance(Barrier):
             pairs.S, pairs.lam, pairs.grad, state.J_a, state.J_b, self._rates(state),
             float(self.activation), int(self.max_pairs), self.pair_bounds(state.field),
             *self._context(state))
-        if not (self.points and pairs.S_low < min(float(self.points_zone),
-                                                  float(self.activation))):
+        zone = min(float(self.points_zone), float(self.activation))
+        if not (self.points and pairs.S_low < zone):
             return False, args
         world = state.world
-        return True, (*args, min(float(self.points_zone), float(self.activation)), state.a,
-                      state.b, *state.field.search_arrays(), world.linear, world.angular,
-                      self._lams, bool(self.moving and world.moving))
+        return True, (*args, zone, state.a, state.b, *state.field.search_arrays(),
+                      world.linear, world.angular, self._lams,
+                      bool(self.moving and world.moving))
 
     def _context(self, state: CycleState) -> tuple[Any, ...]:
         """The kernels' arguments after the pairs': (S_last, dq, elapsed) of state.last_step

@@ -106,9 +106,9 @@ class Tracking(Task):
             return super().compute(state)
         cap = math.inf if self.max_feedback is None else float(self.max_feedback)
         if rep is None:
-            b, nominal = _rows(state.x_ee, state.x_d, state.xd_dot, self.gain.k0,
-                               self.gain.k, cap)
-            state.memo(self._nominal_key, lambda s: nominal)
+            # b is the nominal velocity itself, as the base's rows share one array for both
+            b = _rows(state.x_ee, state.x_d, state.xd_dot, self.gain.k0, self.gain.k, cap)
+            state.memo(self._nominal_key, lambda s: b)
             return TaskTerm(state.J_ee, b, b_ff=state.xd_dot)
         w = state.world
         if (type(rep) is not DynamicRepulsion or rep.velocity != "command" or rep.drive is not self
@@ -175,10 +175,9 @@ def _feedback(e, k0, k, cap):
 
 @kernel
 def _rows(x_ee, x_d, xd_dot, k0, k, cap):
-    """(b, nominal) (3,) [m/s] of Tracking without a field: the nominal velocity
-    xd_dot + K_e (x_d - x_ee) (eq. 22, K_e of eq. 26, capped at cap), which is b."""
-    nominal = xd_dot + _feedback(x_ee - x_d, k0, k, cap)
-    return nominal, nominal.copy()
+    """b (3,) [m/s] of Tracking without a field: the nominal velocity xd_dot + K_e (x_d -
+    x_ee) (eq. 22, K_e of eq. 26, capped at cap)."""
+    return xd_dot + _feedback(x_ee - x_d, k0, k, cap)
 
 
 @kernel
