@@ -370,6 +370,9 @@ def _limit(value: float | list[float]) -> str:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    from . import precompile
+
+    precompile.start_if_cold()  # the first run after an install: the helper starts now
     from .config import load_scenario, load_stack
     from .metrics import compute_metrics
     from .recording import Recorder
@@ -435,6 +438,9 @@ class _StopFlag:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
+    from . import precompile
+
+    precompile.start_if_cold()
     from .config import load_scenario, load_stack
     from .plots import compare_figure
     from .simulate import simulate

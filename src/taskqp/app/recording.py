@@ -335,6 +335,8 @@ class Recorder:
         activation, margin = self._self
         least = np.empty(len(ka))
         strips, colors, counts = [], [], []
+        # C-ordered, as the cycle's: a strided view would be a second compile of the kernel
+        a, b = np.ascontiguousarray(a), np.ascontiguousarray(b)
         for n in range(len(ka)):
             st = self_pair_distances(a[n], b[n], pairs.first, pairs.second, robot.radii)
             least[n] = st.clearance.min()
