@@ -70,8 +70,13 @@ def test_queries_are_cached_for_the_cycle_and_dropped_at_the_next(paper):
     s = state_at(paper, paper.q0)
     assert s.pairs is s.pairs and s.J_ee is s.J_ee
     first = s.pairs
+    S0, S_min0, clear0 = first.S.copy(), first.S_min, s.self_pairs.clearance.copy()
     s.begin(paper.q0 + 0.01, 0.1, np.zeros(7), paper.q0)
-    assert s.pairs is not first and not np.allclose(s.pairs.S, first.S)
+    assert s.pairs is not first and not np.allclose(s.pairs.S, S0)
+    assert not np.allclose(s.self_pairs.clearance, clear0)
+    # S_min is the cycle's own (a StepResult keeps it); the rest is the state's, written over
+    assert s.pairs.S_min is not S_min0 and np.array_equal(S_min0, S0.min(axis=0))
+    assert first.S is s.pairs.S
 
 
 def test_a_strict_state_hands_out_read_only_arrays(paper):

@@ -50,9 +50,11 @@ class CycleState:
     Queries (computed when first read in a cycle, then cached):
         x_ee (3,), J_ee (3, nv): end-effector position [m] and Jacobian;
         a, b (L, 3), J_a, J_b (L, 3, nv): capsule endpoints and their Jacobians;
-        pairs: :class:`~taskqp.geometry.PairState` of every link x obstacle pair;
+        pairs: :class:`~taskqp.geometry.PairState` of every link x obstacle pair (its arrays
+        but S_min are the state's own, written over by the next cycle's);
         self_pairs: :class:`~taskqp.geometry.capsule_pairs.SelfPairState` of every checked
-        pair of the robot's own capsules (robot.self_pairs);
+        pair of the robot's own capsules (robot.self_pairs; its arrays are the state's own,
+        written over by the next cycle's: copy what must outlive the cycle);
         :meth:`closest_pair`, :meth:`ee_pseudo_distance`, :meth:`frame_placement`,
         :meth:`frame_jacobian`, :meth:`memo`; :attr:`last_step` (the previous cycle's pair S
         and the joint step since, which the controller records with :meth:`finish`);
@@ -96,6 +98,8 @@ class CycleState:
         self._kin = False
         self._pairs: PairState | None = None
         self._self: SelfPairState | None = None
+        self._self_buf: SelfPairState | None = None  # self_pairs' arrays, reused each cycle
+        self._pairs_buf: PairState | None = None  # pairs' (all but S_min), reused each cycle
         self._radii = np.ascontiguousarray(robot.radii, dtype=float)
         self._rates: NDArray[np.float64] | None = None
         self._still: NDArray[np.float64] | None = None
@@ -354,9 +358,14 @@ class CycleState:
     def pairs(self) -> PairState:
         """Every link x obstacle pair: S, lambda*, closest point, grad S (eqs. 4-9)."""
         if self._pairs is None:
-            p = self.field.evaluate(self.a, self.b, self.reach)
+            buf = self._pairs_buf  # last cycle's arrays, written over (none in strict mode)
+            if buf is not None and buf.S.shape != (self.field.n_links, self.field.n_obstacles):
+                buf = None
+            p = self.field.evaluate(self.a, self.b, self.reach, buf)
             if self.read_only:
                 _freeze(p.S, p.lam, p.point, p.grad, p.S_min, p.exact)
+            else:
+                self._pairs_buf = p
             self._pairs = p
         return self._pairs
 
@@ -366,9 +375,14 @@ class CycleState:
         closest points and the normal between them (geometry.capsule_pairs)."""
         if self._self is None:
             sp = self.robot.self_pairs
-            p = self_pair_distances(self.a, self.b, sp.first, sp.second, self._radii)
+            buf = self._self_buf  # last cycle's arrays, written over (none in strict mode)
+            if buf is not None and buf.clearance.shape[0] != sp.first.shape[0]:
+                buf = None
+            p = self_pair_distances(self.a, self.b, sp.first, sp.second, self._radii, buf)
             if self.read_only:
                 _freeze(p.clearance, p.s, p.t, p.p, p.q, p.normal)
+            else:
+                self._self_buf = p
             self._self = p
         return self._self
 

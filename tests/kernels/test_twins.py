@@ -85,8 +85,13 @@ def test_pairs(seed, n_obs, L, reach):
     center, rotation, aligned, H, expo, quadric = _obstacles(rng, n_obs, L)
     center *= rng.uniform(1, 4)  # some far enough to be skipped
     ball, power = _balls(H, expo, quadric)
-    got = segment._pairs(a, b, center, rotation, aligned, H, 1.0 / H**2, expo, quadric, 20, 5,
-                         reach, ball, power)
+    bufs = (np.full((L, n_obs), np.nan), np.full((L, n_obs), np.nan),
+            np.full((L, n_obs, 3), np.nan), np.full((L, n_obs, 3), np.nan))
+    exact = np.zeros((L, n_obs), dtype=np.bool_) if seed % 2 else np.ones((L, n_obs), np.bool_)
+    S_min, skipped, S_low = segment._pairs(a, b, center, rotation, aligned, H, 1.0 / H**2, expo,
+                                           quadric, 20, 5, reach, ball, power, *bufs, exact)
+    assert not any(np.isnan(x).any() for x in bufs)  # every entry written (exact: below)
+    got = (*bufs, S_min, exact, skipped, S_low)
     want = twins.pairs(a, b, center, rotation, H, expo, quadric, 20, 5, reach)
     close(got[5], want[5])
     assert got[6] == want[6]
@@ -630,8 +635,12 @@ def test_capsule_pairs_and_self_collision_rows(seed, L, nv, max_pairs, kind):
     first, second = np.triu_indices(L, 1)
     first, second = first.astype(np.int64), second.astype(np.int64)
     radius = rng.uniform(0.01, 0.1, L)
-    got = capsule_pairs._pairs(a, b, first, second, radius)
+    P = first.shape[0]
+    bufs = (np.full(P, np.nan), np.full(P, np.nan), np.full(P, np.nan),
+            np.full((P, 3), np.nan), np.full((P, 3), np.nan), np.full((P, 3), np.nan))
+    got = (*bufs, capsule_pairs._pairs(a, b, first, second, radius, *bufs))
     want = twins.capsule_pairs(a, b, first, second, radius)
+    assert not any(np.isnan(x).any() for x in bufs)  # every entry written
     close(got[0], want[0], 1e-7)  # the clearance (the minimiser may differ where not unique)
     close(np.linalg.norm(got[3] - got[4], axis=1), np.linalg.norm(want[3] - want[4], axis=1),
           1e-7)

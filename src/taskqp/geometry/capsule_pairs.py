@@ -54,11 +54,18 @@ class SelfPairState:
 
 
 def evaluate(a: NDArray[np.float64], b: NDArray[np.float64], first: NDArray[np.int64],
-             second: NDArray[np.int64], radius: NDArray[np.float64]) -> SelfPairState:
+             second: NDArray[np.int64], radius: NDArray[np.float64],
+             out: SelfPairState | None = None) -> SelfPairState:
     """The pairs (first[k], second[k]) (P,) of capsules with endpoints a, b (L, 3) [m] and
-    radii (L,) [m]."""
-    c, s, t, p, q, n, low = _pairs(a, b, first, second, radius)
-    return SelfPairState(c, s, t, p, q, n, low)
+    radii (L,) [m]: new arrays, or ``out``'s, written over and returned (its arrays writable,
+    of P pairs: a cycle's buffers, :class:`taskqp.state.CycleState`)."""
+    if out is None:
+        P = first.shape[0]
+        out = SelfPairState(np.empty(P), np.empty(P), np.empty(P), np.empty((P, 3)),
+                            np.empty((P, 3)), np.empty((P, 3)))
+    out.low = _pairs(a, b, first, second, radius, out.clearance, out.s, out.t, out.p, out.q,
+                     out.normal)
+    return out
 
 
 @kernel
@@ -67,16 +74,12 @@ def _clamp01(x):
 
 
 @kernel
-def _pairs(a, b, first, second, radius):
-    """(clearance, s, t, p, q, normal, the least clearance) of every pair: Ericson's closest
-    points of two segments (module docstring)."""
+def _pairs(a, b, first, second, radius, clear, ss, ts, ps, qs, ns):
+    """Every pair's clearance, s, t, p, q and normal, written into clear, ss, ts (P,) and
+    ps, qs, ns (P, 3) (every entry): Ericson's closest points of two segments (module
+    docstring); returns the least clearance. Arrays handed back from a kernel cost ~0.45 us
+    each to box; these are the cycle's own buffers."""
     P = first.shape[0]
-    clear = np.empty(P)
-    ss = np.empty(P)
-    ts = np.empty(P)
-    ps = np.empty((P, 3))
-    qs = np.empty((P, 3))
-    ns = np.zeros((P, 3))
     low = np.inf
     for k in range(P):
         i, j = first[k], second[k]
@@ -118,4 +121,4 @@ def _pairs(a, b, first, second, radius):
         if clear[k] < low:
             low = clear[k]
         ss[k], ts[k] = s, t
-    return clear, ss, ts, ps, qs, ns, low
+    return low

@@ -177,16 +177,24 @@ class PairField:
 
     # -- evaluation -----------------------------------------------------------------------
     def evaluate(self, a: NDArray[np.float64], b: NDArray[np.float64],
-                 reach: float = math.inf) -> PairState:
+                 reach: float = math.inf, out: PairState | None = None) -> PairState:
         """All L x O pairs for segments a (L, 3) -> b (L, 3) [m], at the world's poses; a
         pair that cannot come below ``reach`` in S is bounded, not searched (module
-        docstring; inf: every pair searched)."""
+        docstring; inf: every pair searched). S, lam, point, grad and exact are new arrays,
+        or ``out``'s written over (writable, of L x O pairs: a cycle's buffers,
+        :class:`taskqp.state.CycleState`); S_min is new either way."""
+        L, n_obs = self.n_links, self.n_obstacles
+        if out is None:
+            out = PairState(np.empty((L, n_obs)), np.empty((L, n_obs)),
+                            np.empty((L, n_obs, 3)), np.empty((L, n_obs, 3)), np.empty(0),
+                            np.empty((L, n_obs), dtype=np.bool_), 0)
         w = self.world
-        S, lam, point, grad, S_min, exact, skipped, S_low = _pairs(
+        S_min, skipped, S_low = _pairs(
             np.ascontiguousarray(a, dtype=np.float64), np.ascontiguousarray(b, dtype=np.float64),
             w.center, w.rotation, w.aligned, self.H, self.W, self.expo, self.quadric,
-            BISECTION_STEPS, NEWTON_STEPS, float(reach), self.ball, self.power)
-        return PairState(S, lam, point, grad, S_min, exact, skipped, S_low)
+            BISECTION_STEPS, NEWTON_STEPS, float(reach), self.ball, self.power, out.S,
+            out.lam, out.point, out.grad, out.exact)
+        return PairState(out.S, out.lam, out.point, out.grad, S_min, out.exact, skipped, S_low)
 
     def search_arrays(self) -> tuple[NDArray[np.float64], NDArray[np.float64],
                                      NDArray[np.bool_], NDArray[np.float64],
@@ -347,19 +355,15 @@ def _ball_bound(d, rho, p):
 
 @kernel
 def _pairs(a, b, center, rotation, aligned, H, W, expo, quadric, bisection_steps, newton_steps,
-           reach, ball, power):
-    """S (L, O), lambda* (L, O), closest point (L, O, 3), dS/dx there (L, O, 3), the minimum
-    over links (O,), exact (L, O), the number of pairs skipped and the least S (inf without
-    pairs). W (L, O, 3) = 1 / H^2;
-    aligned (O,): the obstacle's frame is the world's; pairs whose bound at the balls
-    ball (L, O), power (O,) is at least reach are bounded, not searched (module docstring).
-    Links outer, obstacles inner: every output row is written in order."""
+           reach, ball, power, S, lam, point, grad, exact):
+    """S (L, O), lambda* (L, O), closest point (L, O, 3), dS/dx there (L, O, 3) and exact
+    (L, O), written into the arrays given (every entry); returns the minimum over links
+    (O,), the number of pairs skipped and the least S (inf without pairs). W (L, O, 3) =
+    1 / H^2; aligned (O,): the obstacle's frame is the world's; pairs whose bound at the
+    balls ball (L, O), power (O,) is at least reach are bounded, not searched (module
+    docstring). Links outer, obstacles inner: every output row is written in order. (The
+    outputs are the caller's: each array a kernel hands back costs ~0.45 us to box.)"""
     L, n_obs = a.shape[0], center.shape[0]
-    S = np.empty((L, n_obs))
-    lam = np.empty((L, n_obs))
-    point = np.empty((L, n_obs, 3))
-    grad = np.empty((L, n_obs, 3))
-    exact = np.ones((L, n_obs), dtype=np.bool_)
     S_min = np.full(n_obs, np.inf)
     skipped = 0
     N = np.empty(3)
@@ -402,6 +406,7 @@ def _pairs(a, b, center, rotation, aligned, H, W, expo, quadric, bisection_steps
                     S_min[o] = min(S_min[o], bound)
                     skipped += 1
                     continue
+            exact[li, o] = True
             # eq. 4 in the obstacle frame: N = R^T (A - c), U = R^T (B - A)
             u0, u1, u2 = v0, v1, v2
             if not aligned[o]:
@@ -435,7 +440,7 @@ def _pairs(a, b, center, rotation, aligned, H, W, expo, quadric, bisection_steps
     S_low = np.inf
     for o in range(n_obs):
         S_low = min(S_low, S_min[o])
-    return S, lam, point, grad, S_min, exact, skipped, S_low
+    return S_min, skipped, S_low
 
 
 @kernel
