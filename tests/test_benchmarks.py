@@ -100,3 +100,18 @@ def test_the_tail_benchmark_runs(tmp_path):
     for mode in ("collector on", "collector off", "collector frozen"):
         assert f"| {mode} |" in text
     assert "The 20 slowest cycles" in text
+
+
+def test_the_first_run_timeline_reads_both_processes_logs(tmp_path):
+    """benchmarks.first_run_timeline's reading of the compile logs: top-level compiles only
+    (a nested one is inside its caller's), each process's busy time."""
+    from benchmarks.first_run_timeline import timeline
+
+    (tmp_path / "1.log").write_text("100.0 START -m run\n101.0 S m.outer\n101.5 S m.inner\n"
+                                    "102.0 E m.inner\n103.0 E m.outer\n103.5 S m.b\n"
+                                    "104.0 E m.b\n")
+    text = timeline(tmp_path, 100.0)
+    assert "m.inner" not in text
+    assert "1.00 -   3.00  ( 2.00 s)  m.outer" in text
+    assert "3.50 -   4.00  ( 0.50 s)  m.b" in text
+    assert "compiling 2.50 s" in text
