@@ -8,9 +8,11 @@ signatures, from ``kernel_signatures.json``: first the largest block -- the kern
 compile compiles the most others under it (the QP's cascade: about 7 s, reached by the warm-up
 at its first solve, some 7 s in) -- then the rest from the other end. Both write numba's
 on-disk cache, and numba looks in that cache before it compiles, so each loads what the other
-has already written (docs/benchmarks.md, "First-run compile time"). What the helper compiles
-is what the warm-up would have compiled, to the signature, so nothing changes but the time; a
-kernel it has not reached is compiled by the warm-up as before.
+has already written, and a kernel the warm-up meets while the helper is compiling it waits
+for the helper's (:func:`wait_for`; docs/benchmarks.md, "A first run that compiles nothing
+twice"). What the helper compiles is what the warm-up would have compiled, to the signature,
+so nothing changes but the time; a kernel it has not reached is compiled by the warm-up as
+before.
 
 :func:`start_if_cold` starts the helper at once when the cache lacks the recorded kernels
 (``taskqp run`` calls it before it loads the scenario);
