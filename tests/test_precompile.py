@@ -7,8 +7,10 @@ import json
 import os
 import subprocess
 import sys
+import threading
 
 import pytest
+from numba import njit
 from numba.core import types
 
 from taskqp.app import precompile
@@ -110,3 +112,27 @@ def test_a_kernel_waits_while_the_helper_compiles_it_and_only_then(tmp_path):
     with log.open("a") as f:
         f.write("E m.outer\n")
     assert precompile.wait_for(helper, str(log), "m.outer", timeout=5.0) < 0.05
+
+
+@njit(cache=True)
+def _probe(x):
+    return x + 1.0
+
+
+def test_the_warm_up_waits_for_the_helper_before_it_compiles_a_kernel_itself(tmp_path):
+    """_wait_on wraps a recorded kernel's cache lookup (what numba does before it compiles):
+    while the helper's log says the helper is compiling it, the first call waits."""
+    log = tmp_path / "helper.log"
+    log.write_text(f"S {__name__}._probe\n")
+    entry = [__name__, "_probe", [["float64"]], 0]
+    precompile._wait_on(_Helper(), str(log), [entry])
+    precompile._wait_on(_Helper(), str(log), [entry])  # wrapped once only
+    assert _probe._cache.load_overload.waits
+    done = threading.Event()
+    worker = threading.Thread(target=lambda: (_probe(1.0), done.set()), daemon=True)
+    worker.start()
+    assert not done.wait(0.5)  # the helper is compiling it: waiting
+    with log.open("a") as f:
+        f.write(f"E {__name__}._probe\n")
+    assert done.wait(60)
+    assert _probe(2.0) == 3.0
