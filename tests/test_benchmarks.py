@@ -85,7 +85,9 @@ def test_the_boundary_count_runs(tmp_path):
                        cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
     text = (tmp_path / "boundary.md").read_text()
-    assert "| `geometry.segment._pairs` | 1.00 | 11 | 6 |" in text
+    # the pair kernels write into the cycle state's arrays: S_min alone is handed back
+    assert "| `geometry.segment._pairs` | 1.00 | 16 | 1 |" in text
+    assert "| `geometry.capsule_pairs._pairs` | 1.00 | 11 | 0 |" in text
     assert "| `controllers.cascade.cascade` | 1.00 |" in text
 
 
