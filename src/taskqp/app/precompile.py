@@ -5,8 +5,8 @@ compiles in the process that first calls a kernel, holding the GIL). The warm-up
 (:meth:`taskqp.Controller.warm_up`) reaches them in the order a cycle first calls them; the
 helper (``python -m taskqp.app.precompile``) compiles the same kernels with the same
 signatures, from ``kernel_signatures.json``: first the largest block -- the kernel whose first
-compile compiles the most others under it (the QP's cascade: about 7 s, reached by the warm-up
-at its first solve, some 7 s in) -- then the rest from the other end. Both write numba's
+compile compiles the most others under it (the QP's cascade: about 7-8 s, reached by the warm-up
+at its first solve, some 9 s in) -- then the rest from the other end. Both write numba's
 on-disk cache, and numba looks in that cache before it compiles, so each loads what the other
 has already written, and a kernel the warm-up meets while the helper is compiling it waits
 for the helper's (:func:`wait_for`; docs/benchmarks.md, "A first run that compiles nothing
@@ -127,7 +127,7 @@ def record(cache: str | None = None) -> list[list[Any]]:
 def helper_order(entries: list[list[Any]]) -> list[list[Any]]:
     """The entries in the helper's order: the first entry of the largest block (compiling it
     compiles the block's others under it, as in the warm-up), then every other entry last
-    first (the warm-up reaches them first first; the block's others are then compiled
+    first (the warm-up reaches the first ones first; the block's others are then compiled
     already, and cost nothing)."""
     if not entries:
         return []
