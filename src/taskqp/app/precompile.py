@@ -124,6 +124,11 @@ def record(cache: str | None = None) -> list[list[Any]]:
     return result
 
 
+def _dispatcher(module: str, name: str) -> Any:
+    """The numba dispatcher of a recorded kernel ("module", "qualname")."""
+    return getattr(importlib.import_module(module), name)
+
+
 def helper_order(entries: list[list[Any]]) -> list[list[Any]]:
     """The entries in the helper's order: the first entry of the largest block (compiling it
     compiles the block's others under it, as in the warm-up), then every other entry last
@@ -141,7 +146,7 @@ def helper_order(entries: list[list[Any]]) -> list[list[Any]]:
 def compile_all(entries: list[list[Any]]) -> int:
     """Compile (or load from the cache) every entry, in the order given; returns how many."""
     for module, name, args, _ in entries:
-        dispatcher = getattr(importlib.import_module(module), name)
+        dispatcher = _dispatcher(module, name)
         dispatcher.compile(tuple(numba_type(a) for a in args))
     return len(entries)
 
@@ -154,7 +159,7 @@ def cold() -> bool | None:
     try:
         entries = json.loads(SIGNATURES.read_text())
         module, name, _, _ = helper_order(entries)[0]
-        dispatcher = getattr(importlib.import_module(module), name)
+        dispatcher = _dispatcher(module, name)
         return not dispatcher._cache._cache_file._load_index()
     except Exception:  # noqa: BLE001 (any failure: unknown, the warm-up's timer decides)
         return None
@@ -223,7 +228,7 @@ def _wait_on(helper: subprocess.Popen[bytes], log: str, entries: list[list[Any]]
     compiles, and only then), waits for the helper's compile of it (numba's cache object,
     wrapped: one attribute of each of our own dispatchers)."""
     for module, name, _, _ in entries:
-        cache = getattr(importlib.import_module(module), name)._cache
+        cache = _dispatcher(module, name)._cache
         load = cache.load_overload
         if getattr(load, "waits", False):
             continue
@@ -244,13 +249,13 @@ def _log_compiles(log: str, entries: list[list[Any]]) -> None:
     from numba.core import event
 
     out = open(log, "a", buffering=1)  # noqa: SIM115 (open for the process's life)
-    saved = set()
+    wrapped: set[int] = set()  # the recorded dispatchers, whose end is logged once saved
     for module, name, _, _ in entries:
-        dispatcher = getattr(importlib.import_module(module), name)
-        cache = dispatcher._cache
-        if id(cache) in saved:
+        dispatcher = _dispatcher(module, name)
+        if id(dispatcher) in wrapped:
             continue
-        saved.add(id(cache))
+        wrapped.add(id(dispatcher))
+        cache = dispatcher._cache
 
         def save_overload(sig: Any, cres: Any, save: Any = cache.save_overload,
                           full: str = f"{module}.{name}") -> Any:
@@ -260,7 +265,6 @@ def _log_compiles(log: str, entries: list[list[Any]]) -> None:
                 out.write(f"E {full}\n")
 
         cache.save_overload = save_overload
-    wrapped = {id(getattr(importlib.import_module(m), n)) for m, n, _, _ in entries}
 
     class Log(event.Listener):
         def on_start(self, ev: Any) -> None:
