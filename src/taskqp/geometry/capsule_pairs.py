@@ -77,8 +77,8 @@ def _clamp01(x):
 def _pairs(a, b, first, second, radius, clear, ss, ts, ps, qs, ns):
     """Every pair's clearance, s, t, p, q and normal, written into clear, ss, ts (P,) and
     ps, qs, ns (P, 3) (every entry): Ericson's closest points of two segments (module
-    docstring); returns the least clearance. Arrays handed back from a kernel cost ~0.45 us
-    each to box; these are the cycle's own buffers."""
+    docstring); returns the least clearance. Arrays handed back from a kernel cost ~0.2 us
+    each to box (benchmarks.boundary); these are the cycle's own buffers."""
     P = first.shape[0]
     low = np.inf
     for k in range(P):

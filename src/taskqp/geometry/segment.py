@@ -362,7 +362,7 @@ def _pairs(a, b, center, rotation, aligned, H, W, expo, quadric, bisection_steps
     1 / H^2; aligned (O,): the obstacle's frame is the world's; pairs whose bound at the
     balls ball (L, O), power (O,) is at least reach are bounded, not searched (module
     docstring). Links outer, obstacles inner: every output row is written in order. (The
-    outputs are the caller's: each array a kernel hands back costs ~0.45 us to box.)"""
+    outputs are the caller's: each array a kernel hands back costs ~0.2 us to box.)"""
     L, n_obs = a.shape[0], center.shape[0]
     S_min = np.full(n_obs, np.inf)
     skipped = 0
