@@ -110,7 +110,6 @@ class CycleState:
         self._last_q = np.zeros(robot.nq)
         self._last_t = 0.0
         self._last_S = np.zeros((0, 0))  # (L, O) of the previous cycle, if _has_last
-        self._bounded = np.zeros((0, 0), dtype=np.bool_)  # (L, O) the pairs it only bounded
         self._has_last = False
         self._no_boxes = np.zeros((0, robot.nv))
         self._boxes = (self._no_boxes, self._no_boxes)  # each constraint's box, this cycle
@@ -204,12 +203,8 @@ class CycleState:
             S = self._pairs.S
             if self._last_S.shape != S.shape:
                 self._last_S = np.empty_like(S)
-            self._last_S[:] = S
-            if self._pairs.skipped:  # a bound is no S to measure a step's miss on
-                if self._bounded.shape != S.shape:
-                    self._bounded = np.empty(S.shape, dtype=np.bool_)
-                np.logical_not(self._pairs.exact, out=self._bounded)
-                np.putmask(self._last_S, self._bounded, np.inf)
+            # a bound is no S to measure a step's miss on: inf where the pair was bounded
+            _remember(S, self._pairs.exact, self._last_S)
 
     def forget(self) -> None:
         """Forget the previous cycle (a new run)."""
@@ -466,6 +461,15 @@ class CycleState:
 def _freeze(*arrays: NDArray[Any]) -> None:
     for a in arrays:
         a.flags.writeable = False
+
+
+@kernel
+def _remember(S, exact, last):
+    """last (L, O) = S where exact, inf where the pair was only bounded (one pass, where a
+    copy and a masked fill were three numpy calls)."""
+    for li in range(S.shape[0]):
+        for o in range(S.shape[1]):
+            last[li, o] = S[li, o] if exact[li, o] else np.inf
 
 
 @kernel

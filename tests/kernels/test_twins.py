@@ -87,9 +87,14 @@ def test_pairs(seed, n_obs, L, reach):
     ball, power = _balls(H, expo, quadric)
     bufs = (np.full((L, n_obs), np.nan), np.full((L, n_obs), np.nan),
             np.full((L, n_obs, 3), np.nan), np.full((L, n_obs, 3), np.nan))
-    exact = np.zeros((L, n_obs), dtype=np.bool_) if seed % 2 else np.ones((L, n_obs), np.bool_)
+    # exact on entry: True everywhere, or at random; where False, lambda* and the gradient are
+    # 0 already (what the kernel leaves at a bounded pair, and does not write again)
+    exact = np.ones((L, n_obs), np.bool_) if seed % 2 else rng.uniform(size=(L, n_obs)) < 0.5
+    bufs[1][~exact], bufs[3][~exact] = 0.0, 0.0
+    far = 1.0 / ball.max(axis=0, initial=0.0) ** 2
     S_min, skipped, S_low = segment._pairs(a, b, center, rotation, aligned, H, 1.0 / H**2, expo,
-                                           quadric, 20, 5, reach, ball, power, *bufs, exact)
+                                           quadric, 20, 5, reach, ball, far, power, *bufs,
+                                           exact)
     assert not any(np.isnan(x).any() for x in bufs)  # every entry written (exact: below)
     got = (*bufs, S_min, exact, skipped, S_low)
     want = twins.pairs(a, b, center, rotation, H, expo, quadric, 20, 5, reach)
@@ -156,6 +161,16 @@ def test_pair_rates(seed, L, n_obs):
     center, lin, ang = (rng.normal(size=(n_obs, 3)) for _ in range(3))
     close(state._pair_rates(point, grad, center, lin, ang),
           twins.pair_rates(point, grad, center, lin, ang))
+
+
+@EX
+@given(seed=seeds, L=st.integers(0, 5), n_obs=st.integers(0, 4))
+def test_remember(seed, L, n_obs):
+    rng = np.random.default_rng(seed)
+    S, exact = rng.normal(size=(L, n_obs)), rng.uniform(size=(L, n_obs)) < 0.5
+    last = np.full((L, n_obs), np.nan)
+    state._remember(S, exact, last)
+    close(last, np.where(exact, S, np.inf))
 
 
 # -- tasks ------------------------------------------------------------------------------------
@@ -684,7 +699,8 @@ TESTED = {
     "cascade.inside", "qp._unreachable", "cascade.lower_level", "cascade.lower_rows",
     "projection._project", "guard._bounds", "guard._apply",
     "guard.brake_speed",
-    "reference._circle", "state._pair_rates", "convex._coordinate", "convex._surface_scale",
+    "reference._circle", "state._pair_rates", "state._remember", "convex._coordinate",
+    "convex._surface_scale",
     "convex._project", "convex._level", "convex._segment_distance",
     "convex._capsule_clearances", "segment._along", "pseudo_distance._nearest",
     "pseudo_distance._sample_barriers", "pseudo_distance._link_row", "pseudo_distance._missed",

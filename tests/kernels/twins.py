@@ -61,7 +61,9 @@ def pairs(a, b, center, rotation, H, expo, quadric, bisection_steps, newton_step
           reach=np.inf):
     """S, lambda*, point, grad (eqs. 4-9), the minimum per obstacle, exact and the count
     skipped: every pair searched, then those whose ball bound (at the box around all
-    segments, else at its own segment) is at least reach replaced by the bound."""
+    segments, else at its own segment) is at least reach replaced by the bound; an obstacle
+    whose bound at the box and the largest of its balls is at least reach, that bound for
+    every link."""
     S, lam, point, grad = _searched(a, b, center, rotation, H, expo, quadric, bisection_steps,
                                     newton_steps)
     exact = np.ones(S.shape, bool)
@@ -72,6 +74,12 @@ def pairs(a, b, center, rotation, H, expo, quadric, bisection_steps, newton_step
             d_box = np.linalg.norm(np.maximum(0.0, np.maximum(lo - center[o], center[o] - hi)))
             e = expo[o] if not quadric[o] else np.ones(3)
             p = 2 * e.min() / e.max()
+            rhos = [H[li, o].max() if quadric[o] else np.linalg.norm(H[li, o])
+                    for li in range(len(a))]
+            whole = ball_bound(d_box, max(rhos), p)
+            if whole >= reach:
+                S[:, o], lam[:, o], exact[:, o], point[:, o], grad[:, o] = whole, 0.0, False, a, 0.0
+                continue
             for li in range(len(a)):
                 rho = H[li, o].max() if quadric[o] else np.linalg.norm(H[li, o])
                 bound = ball_bound(d_box, rho, p)

@@ -110,3 +110,52 @@ def test_the_one_kernel_rows_are_the_base_methods_rows():
                                                    atol=1e-12)
                         acted += bool(np.any(adj != 0.0))
     assert acted >= 10  # the field acted on enough of them to mean something
+
+
+def test_the_one_kernel_field_among_many_obstacles_leaves_out_only_those_it_may():
+    """Among 200 spheres strewn about the end effector, with the broad phase's reach below,
+    at and above the field's threshold, Tracking's kernel (which searches only the obstacles
+    whose ball bound is below both) gives the base's adjustment (which takes every obstacle's
+    S at the end effector, bounds included)."""
+    import taskqp
+    from taskqp.state import CycleState
+    from taskqp.tasks import DynamicRepulsion
+    from taskqp.tasks.base import Task
+    from taskqp.world import World
+
+    from ..conftest import state_at
+
+    rng = np.random.default_rng(5)
+    sc = taskqp.load_scenario("paper_iiwa14")
+    x_ee = state_at(sc, sc.q0).x_ee
+    acted = left_out = 0
+    for reach in (1.0, 3.0, 8.0):
+        for moving in (False, True):
+            spheres = [taskqp.sphere(f"s{i}", x_ee + rng.normal(0, 0.3, 3),
+                                     float(rng.uniform(0.02, 0.08))) for i in range(200)]
+            rep = DynamicRepulsion(beta=2.0, scale=0.05, threshold=3.0)
+            task = Tracking(gain=AdaptiveGain(k=(400, 400, 400), k0=(50, 50, 50)),
+                            repulsion=rep)
+            q = sc.q0 + rng.uniform(-0.1, 0.1, sc.robot.nq)
+            pair = []
+            for _ in range(2):
+                w = World(spheres)
+                if moving:
+                    for o in w.shapes:
+                        w.set_pose(o.name, w.center[w.index(o.name)], linear=(0.3, -0.2, 0.1),
+                                   angular=(0.0, 0.5, 1.0))
+                s = CycleState(sc.robot, w, sc.dt, reach=reach)
+                s.begin(q, 1.0, np.zeros(sc.robot.nv), q.copy(), None)
+                pair.append(s)
+            near = w.center[np.argsort(np.linalg.norm(w.center - pair[0].x_ee, axis=1))[0]]
+            for s in pair:
+                s.set_target(s.x_ee + 0.01, (near - s.x_ee) * 2.0)
+            fast, base = pair
+            got, want = task.compute(fast), Task.compute(task, base)
+            np.testing.assert_allclose(got.b, want.b, rtol=0, atol=1e-12)
+            np.testing.assert_allclose(fast.memoized(rep), base.memoized(rep), rtol=0,
+                                       atol=1e-12)
+            S, _ = base.ee_pseudo_distance()
+            left_out += int(np.sum(S >= max(reach, 3.0)))
+            acted += bool(np.any(fast.memoized(rep) != 0.0))
+    assert acted >= 4 and left_out >= 300  # the field acted, and the kernel left many out

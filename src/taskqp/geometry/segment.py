@@ -25,6 +25,10 @@ p = 2 / k (p = 2 where d < rho). The bound is taken first at the distance from t
 the box around every segment, once per obstacle, then at the distance to the pair's own
 segment; a pair whose bound is at least ``reach`` gets that bound as its S, its lambda* 0,
 its point A_i, a zero gradient and ``exact`` False (docs/benchmarks.md, "Broad phase").
+First of all, an obstacle whose bound at the box with the largest of its links' balls is
+at least ``reach`` gets that one bound for every link: among many obstacles most are such,
+and their pairs cost a few stores each (a bounded pair's lambda* and gradient, already 0 in
+the arrays of the last evaluation, are not written again).
 """
 
 from __future__ import annotations
@@ -116,6 +120,8 @@ class PairField:
         self.ball = np.where(self.quadric[None, :], self.H.max(axis=2),
                              np.linalg.norm(self.H, axis=2))
         self.power = 2.0 * self.expo.min(axis=1) / self.expo.max(axis=1)
+        # (O,) 1 / the largest of each obstacle's balls squared: the bound for every link at once
+        self.far = 1.0 / self.ball.max(axis=0, initial=0.0) ** 2 if L else np.zeros(n_obs)
         self._bounds: dict[tuple[str, float], NDArray[np.float64]] = {}
 
     # -- margins --------------------------------------------------------------------------
@@ -182,17 +188,18 @@ class PairField:
         pair that cannot come below ``reach`` in S is bounded, not searched (module
         docstring; inf: every pair searched). S, lam, point, grad and exact are new arrays,
         or ``out``'s written over (writable, of L x O pairs: a cycle's buffers,
-        :class:`taskqp.state.CycleState`); S_min is new either way."""
+        :class:`taskqp.state.CycleState`, or an earlier evaluation's: a bounded pair's lam and
+        grad are not written again, they are 0 already); S_min is new either way."""
         L, n_obs = self.n_links, self.n_obstacles
-        if out is None:
-            out = PairState(np.empty((L, n_obs)), np.empty((L, n_obs)),
-                            np.empty((L, n_obs, 3)), np.empty((L, n_obs, 3)), np.empty(0),
-                            np.empty((L, n_obs), dtype=np.bool_), 0)
+        if out is None:  # (exact False with lam and grad 0: what the kernel may leave alone)
+            out = PairState(np.empty((L, n_obs)), np.zeros((L, n_obs)),
+                            np.empty((L, n_obs, 3)), np.zeros((L, n_obs, 3)), np.empty(0),
+                            np.zeros((L, n_obs), dtype=np.bool_), 0)
         w = self.world
         S_min, skipped, S_low = _pairs(
             np.ascontiguousarray(a, dtype=np.float64), np.ascontiguousarray(b, dtype=np.float64),
             w.center, w.rotation, w.aligned, self.H, self.W, self.expo, self.quadric,
-            BISECTION_STEPS, NEWTON_STEPS, float(reach), self.ball, self.power, out.S,
+            BISECTION_STEPS, NEWTON_STEPS, float(reach), self.ball, self.far, self.power, out.S,
             out.lam, out.point, out.grad, out.exact)
         return PairState(out.S, out.lam, out.point, out.grad, S_min, out.exact, skipped, S_low)
 
@@ -355,14 +362,17 @@ def _ball_bound(d, rho, p):
 
 @kernel
 def _pairs(a, b, center, rotation, aligned, H, W, expo, quadric, bisection_steps, newton_steps,
-           reach, ball, power, S, lam, point, grad, exact):
+           reach, ball, far, power, S, lam, point, grad, exact):
     """S (L, O), lambda* (L, O), closest point (L, O, 3), dS/dx there (L, O, 3) and exact
-    (L, O), written into the arrays given (every entry); returns the minimum over links
-    (O,), the number of pairs skipped and the least S (inf without pairs). W (L, O, 3) =
-    1 / H^2; aligned (O,): the obstacle's frame is the world's; pairs whose bound at the
-    balls ball (L, O), power (O,) is at least reach are bounded, not searched (module
-    docstring). Links outer, obstacles inner: every output row is written in order. (The
-    outputs are the caller's: each array a kernel hands back costs ~0.2 us to box.)"""
+    (L, O), written into the arrays given (every entry; a pair that ``exact`` says False on
+    entry must have lambda* and dS/dx 0 already, as this kernel leaves a bounded pair, and
+    is not written again); returns the minimum over links (O,), the number of pairs skipped
+    and the least S (inf without pairs). W (L, O, 3) = 1 / H^2; aligned (O,): the
+    obstacle's frame is the world's; pairs whose bound at the balls ball (L, O), power (O,)
+    is at least reach are bounded, not searched, and an obstacle whose bound at the largest
+    of its balls (far (O,) = 1 / that radius^2) is at least reach is bounded for every link
+    at once (module docstring). (The outputs are the caller's: each array a kernel hands
+    back costs ~0.2 us to box.)"""
     L, n_obs = a.shape[0], center.shape[0]
     S_min = np.full(n_obs, np.inf)
     skipped = 0
@@ -372,6 +382,8 @@ def _pairs(a, b, center, rotation, aligned, H, W, expo, quadric, bisection_steps
     g = np.empty(3)
     broad = reach < np.inf and L > 0
     d_box = np.zeros(n_obs)  # each centre's distance to the box around every segment [m]
+    rest = np.arange(n_obs)  # the obstacles not bounded for every link at once, first n_rest
+    n_rest = n_obs
     if broad:
         lo0, lo1, lo2 = np.inf, np.inf, np.inf
         hi0, hi1, hi2 = -np.inf, -np.inf, -np.inf
@@ -379,16 +391,38 @@ def _pairs(a, b, center, rotation, aligned, H, W, expo, quadric, bisection_steps
             lo0, hi0 = min(lo0, a[li, 0], b[li, 0]), max(hi0, a[li, 0], b[li, 0])
             lo1, hi1 = min(lo1, a[li, 1], b[li, 1]), max(hi1, a[li, 1], b[li, 1])
             lo2, hi2 = min(lo2, a[li, 2], b[li, 2]), max(hi2, a[li, 2], b[li, 2])
+        n_rest = 0
         for o in range(n_obs):
-            e0 = max(lo0 - center[o, 0], 0.0, center[o, 0] - hi0)
-            e1 = max(lo1 - center[o, 1], 0.0, center[o, 1] - hi1)
-            e2 = max(lo2 - center[o, 2], 0.0, center[o, 2] - hi2)
-            d_box[o] = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+            c0, c1, c2 = center[o, 0], center[o, 1], center[o, 2]
+            e0 = max(lo0 - c0, 0.0, c0 - hi0)
+            e1 = max(lo1 - c1, 0.0, c1 - hi1)
+            e2 = max(lo2 - c2, 0.0, c2 - hi2)
+            d2 = e0 * e0 + e1 * e1 + e2 * e2
+            # the bound at the largest ball, in squares: (d / rho)^p - 1 (_ball_bound)
+            x2 = d2 * far[o]
+            bound = x2 - 1.0
+            if x2 > 1.0 and power[o] != 2.0:
+                bound = x2 ** (0.5 * power[o]) - 1.0
+            if bound >= reach:  # no link can come below reach: one bound for the column
+                for li in range(L):
+                    S[li, o] = bound
+                    if exact[li, o]:  # (a bounded pair's lambda* and gradient are 0 already)
+                        lam[li, o], exact[li, o] = 0.0, False
+                        grad[li, o, 0], grad[li, o, 1], grad[li, o, 2] = 0.0, 0.0, 0.0
+                    point[li, o, 0], point[li, o, 1], point[li, o, 2] = (
+                        a[li, 0], a[li, 1], a[li, 2])
+                S_min[o] = bound
+                skipped += L
+            else:
+                d_box[o] = np.sqrt(d2)
+                rest[n_rest] = o
+                n_rest += 1
     for li in range(L):
         a0, a1, a2 = a[li, 0], a[li, 1], a[li, 2]
         v0, v1, v2 = b[li, 0] - a0, b[li, 1] - a1, b[li, 2] - a2  # B - A, world frame
         vv = v0 * v0 + v1 * v1 + v2 * v2
-        for o in range(n_obs):
+        for j in range(n_rest):
+            o = rest[j]
             c0, c1, c2 = center[o, 0], center[o, 1], center[o, 2]
             n0, n1, n2 = a0 - c0, a1 - c1, a2 - c2  # A - c, world frame
             if broad:
@@ -400,9 +434,11 @@ def _pairs(a, b, center, rotation, aligned, H, W, expo, quadric, bisection_steps
                     bound = _ball_bound(np.sqrt(e0 * e0 + e1 * e1 + e2 * e2), ball[li, o],
                                         power[o])
                 if bound >= reach:
-                    S[li, o], lam[li, o], exact[li, o] = bound, 0.0, False
+                    S[li, o] = bound
+                    if exact[li, o]:
+                        lam[li, o], exact[li, o] = 0.0, False
+                        grad[li, o, 0], grad[li, o, 1], grad[li, o, 2] = 0.0, 0.0, 0.0
                     point[li, o, 0], point[li, o, 1], point[li, o, 2] = a0, a1, a2
-                    grad[li, o, 0], grad[li, o, 1], grad[li, o, 2] = 0.0, 0.0, 0.0
                     S_min[o] = min(S_min[o], bound)
                     skipped += 1
                     continue

@@ -180,6 +180,11 @@ def _rows(x_ee, x_d, xd_dot, k0, k, cap):
     return xd_dot + _feedback(x_ee - x_d, k0, k, cap)
 
 
+#: the obstacle count above which _rows_field leaves the far ones out; below it, copying the
+#: near ones' rows of eleven arrays costs more than searching them all
+GATHER_FROM = 32
+
+
 @kernel
 def _rows_field(x_ee, x_d, xd_dot, k0, k, cap, center, rotation, aligned, H, W, expo,
                 quadric, reach, ball, power, link, linear, angular, beta, threshold, min_S,
@@ -187,13 +192,50 @@ def _rows_field(x_ee, x_d, xd_dot, k0, k, cap, center, rotation, aligned, H, W, 
     """(b, nominal, Delta x_adj) (3,) [m/s] of Tracking with the field it drives: nominal =
     xd_dot + K_e (x_d - x_ee) (eq. 22), the field's adjustment at the end effector at that
     velocity (eq. 20: S and dS/dx there of every obstacle inflated by link ``link``'s radius,
-    as CycleState.ee_pseudo_distance, then DynamicRepulsion's _adjustment), b = their sum."""
+    as CycleState.ee_pseudo_distance, then DynamicRepulsion's _adjustment), b = their sum.
+
+    Among more than GATHER_FROM obstacles, one whose ball bound (segment._ball_bound) at the
+    end effector is at least both ``reach`` and ``threshold`` is left out: its S there would
+    be that bound, where the field is 0. The rest are few, and only they are searched."""
     nominal = xd_dot + _feedback(x_ee - x_d, k0, k, cap)
     x = np.empty((1, 3))
     for i in range(3):
         x[0, i] = x_ee[i]
-    S, grad = _points(x, center, rotation, aligned, H[link], W[link], expo, quadric, reach,
-                      ball[link], power)
-    adj = _adjustment(x_ee, nominal, S[0], grad[0], center, linear, angular, beta, threshold,
-                      min_S, smooth, scale, max_speed)
+    n_obs = center.shape[0]
+    n = n_obs
+    if n_obs > GATHER_FROM:
+        cut = max(reach, threshold)
+        near = np.empty(n_obs, dtype=np.int64)
+        n = 0
+        for o in range(n_obs):
+            r0, r1, r2 = x_ee[0] - center[o, 0], x_ee[1] - center[o, 1], x_ee[2] - center[o, 2]
+            x2 = (r0 * r0 + r1 * r1 + r2 * r2) / (ball[link, o] * ball[link, o])
+            bound = x2 - 1.0  # (d / rho)^p - 1 in squares, as _ball_bound
+            if x2 > 1.0 and power[o] != 2.0:
+                bound = x2 ** (0.5 * power[o]) - 1.0
+            if not bound >= cut:  # (NaN kept: the field then skips it, as it would)
+                near[n] = o
+                n += 1
+    if n == n_obs:  # every obstacle: the world's own arrays
+        S, grad = _points(x, center, rotation, aligned, H[link], W[link], expo, quadric, reach,
+                          ball[link], power)
+        adj = _adjustment(x_ee, nominal, S[0], grad[0], center, linear, angular, beta,
+                          threshold, min_S, smooth, scale, max_speed)
+        return nominal + adj, nominal, adj
+    # the near ones' rows of every array (loops: numba's fancy indexing is slow to compile)
+    c_n, R_n, al_n = np.empty((n, 3)), np.empty((n, 3, 3)), np.empty(n, dtype=np.bool_)
+    H_n, W_n, e_n = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
+    q_n, b_n, p_n = np.empty(n, dtype=np.bool_), np.empty(n), np.empty(n)
+    lin_n, ang_n = np.empty((n, 3)), np.empty((n, 3))
+    for j in range(n):
+        o = near[j]
+        al_n[j], q_n[j], b_n[j], p_n[j] = aligned[o], quadric[o], ball[link, o], power[o]
+        for i in range(3):
+            c_n[j, i], H_n[j, i], W_n[j, i] = center[o, i], H[link, o, i], W[link, o, i]
+            e_n[j, i], lin_n[j, i], ang_n[j, i] = expo[o, i], linear[o, i], angular[o, i]
+            for m in range(3):
+                R_n[j, i, m] = rotation[o, i, m]
+    S, grad = _points(x, c_n, R_n, al_n, H_n, W_n, e_n, q_n, reach, b_n, p_n)
+    adj = _adjustment(x_ee, nominal, S[0], grad[0], c_n, lin_n, ang_n, beta, threshold, min_S,
+                      smooth, scale, max_speed)
     return nominal + adj, nominal, adj
