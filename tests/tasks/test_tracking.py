@@ -114,9 +114,9 @@ def test_the_one_kernel_rows_are_the_base_methods_rows():
 
 def test_the_one_kernel_field_among_many_obstacles_leaves_out_only_those_it_may():
     """Among 200 spheres strewn about the end effector, with the broad phase's reach below,
-    at and above the field's threshold, Tracking's kernel (which searches only the obstacles
-    whose ball bound is below both) gives the base's adjustment (which takes every obstacle's
-    S at the end effector, bounds included)."""
+    at and above the field's threshold, and 3 m away, Tracking's kernel (which searches only
+    the obstacles whose ball bound is below both) gives the base's adjustment (which takes
+    every obstacle's S at the end effector, bounds included)."""
     import taskqp
     from taskqp.state import CycleState
     from taskqp.tasks import DynamicRepulsion
@@ -129,9 +129,9 @@ def test_the_one_kernel_field_among_many_obstacles_leaves_out_only_those_it_may(
     sc = taskqp.load_scenario("paper_iiwa14")
     x_ee = state_at(sc, sc.q0).x_ee
     acted = left_out = 0
-    for reach in (1.0, 3.0, 8.0):
+    for reach, away in ((1.0, 0.0), (3.0, 0.0), (8.0, 0.0), (3.0, 3.0)):  # (3 m away: none)
         for moving in (False, True):
-            spheres = [taskqp.sphere(f"s{i}", x_ee + rng.normal(0, 0.3, 3),
+            spheres = [taskqp.sphere(f"s{i}", x_ee + away + rng.normal(0, 0.3, 3),
                                      float(rng.uniform(0.02, 0.08))) for i in range(200)]
             rep = DynamicRepulsion(beta=2.0, scale=0.05, threshold=3.0)
             task = Tracking(gain=AdaptiveGain(k=(400, 400, 400), k0=(50, 50, 50)),

@@ -203,9 +203,11 @@ def _rows_field(x_ee, x_d, xd_dot, k0, k, cap, center, rotation, aligned, H, W, 
         x[0, i] = x_ee[i]
     n_obs = center.shape[0]
     n = n_obs
+    # (made before the branch: a variable numba sees defined in one branch only made this
+    # loop four times slower)
+    near = np.empty(n_obs, dtype=np.int64)
     if n_obs > GATHER_FROM:
         cut = max(reach, threshold)
-        near = np.empty(n_obs, dtype=np.int64)
         n = 0
         for o in range(n_obs):
             r0, r1, r2 = x_ee[0] - center[o, 0], x_ee[1] - center[o, 1], x_ee[2] - center[o, 2]
@@ -221,6 +223,9 @@ def _rows_field(x_ee, x_d, xd_dot, k0, k, cap, center, rotation, aligned, H, W, 
                           ball[link], power)
         adj = _adjustment(x_ee, nominal, S[0], grad[0], center, linear, angular, beta,
                           threshold, min_S, smooth, scale, max_speed)
+        return nominal + adj, nominal, adj
+    if n == 0:  # no obstacle near the end effector: no field
+        adj = np.zeros(3)
         return nominal + adj, nominal, adj
     # the near ones' rows of every array (loops: numba's fancy indexing is slow to compile)
     c_n, R_n, al_n = np.empty((n, 3)), np.empty((n, 3, 3)), np.empty(n, dtype=np.bool_)
