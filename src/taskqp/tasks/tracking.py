@@ -204,7 +204,7 @@ def _rows_field(x_ee, x_d, xd_dot, k0, k, cap, center, rotation, aligned, H, W, 
     n_obs = center.shape[0]
     n = n_obs
     # (made before the branch: a variable numba sees defined in one branch only made this
-    # loop four times slower)
+    # loop several times slower)
     near = np.empty(n_obs, dtype=np.int64)
     if n_obs > GATHER_FROM:
         cut = max(reach, threshold)
