@@ -8,6 +8,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -86,7 +88,7 @@ def test_the_boundary_count_runs(tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     text = (tmp_path / "boundary.md").read_text()
     # the pair kernels write into the cycle state's arrays: S_min alone is handed back
-    assert "| `geometry.segment._pairs` | 1.00 | 16 | 1 |" in text
+    assert "| `geometry.segment._pairs` | 1.00 | 17 | 1 |" in text
     assert "| `geometry.capsule_pairs._pairs` | 1.00 | 11 | 0 |" in text
     assert "| `controllers.cascade.cascade` | 1.00 |" in text
 
@@ -102,6 +104,26 @@ def test_the_tail_benchmark_runs(tmp_path):
     for mode in ("collector on", "collector off", "collector frozen"):
         assert f"| {mode} |" in text
     assert "The 20 slowest cycles" in text
+
+
+def test_the_first_cycle_benchmark_writes_its_table(tmp_path):
+    """benchmarks.first_cycle: each shipped stack's first cycles beside its steady ones, and
+    a clear error for a run too short to have a steady part."""
+    out = tmp_path / "first_cycle.md"
+    r = subprocess.run([sys.executable, "-m", "benchmarks.first_cycle", "--runs", "1",
+                        "--steps", "12", "--out", str(out)], cwd=ROOT, capture_output=True,
+                       text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    rows = [ln for ln in out.read_text().splitlines() if ln.startswith("| ")][1:]
+    assert [ln.split(" | ")[0][2:] for ln in rows] == [
+        "traditional_eq14", "paper_eq25", "paper_eq25_ee", "qp"]
+    for ln in rows:
+        cells = [float(x) for x in ln.strip("| ").split(" | ")[1:]]
+        assert len(cells) == 5 and all(x > 0 for x in cells)
+        assert cells[4] == pytest.approx(cells[0] / cells[3], rel=0.02)
+    bad = subprocess.run([sys.executable, "-m", "benchmarks.first_cycle", "--steps", "5"],
+                         cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert bad.returncode == 2 and "--steps 5 --runs 20: expected --steps > 10" in bad.stderr
 
 
 def test_the_first_run_timeline_reads_both_processes_logs(tmp_path):

@@ -26,11 +26,14 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .checks import numbers
+from .constraints.base import Constraint
 from .controllers.base import LevelStatus
 from .errors import ConfigError
+from .guard import OutputGuard
 from .robot import RobotModel
 from .stack import reach_of
 from .state import CycleState
+from .tasks.base import Task
 from .tasks.repulsion import DynamicRepulsion
 from .world import World
 
@@ -146,9 +149,12 @@ class Controller:
         self.mode = stack.mode_controller()
         self.guard = stack.guard
         self._fields = [c for c in stack.components() if isinstance(c, DynamicRepulsion)]
-        if any(isinstance(getattr(c, "a_max", None), str)
-               for c in (*stack.constraints, stack.guard)):
-            robot.acceleration_limits()  # a_max="robot": searched here, not in the first cycle
+        # what depends only on the robot and dt, made now rather than in the first cycle
+        # (a_max="robot" is searched here; a j_max of the wrong length fails here)
+        for c in stack.components():
+            if isinstance(c, (Task, Constraint, OutputGuard)):
+                c.prepare(robot, self.dt)
+        self.mode.prepare(robot, self.dt)
         #: names of the stack's constraints (what ``StepResult.active`` can hold)
         self.constraint_names: tuple[str, ...] = tuple(dict.fromkeys(
             type(c).__name__ for c in stack.constraints))

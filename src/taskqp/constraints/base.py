@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 from .. import checks
 
 if TYPE_CHECKING:
+    from ..robot import RobotModel
     from ..state import CycleState
 
 
@@ -58,6 +59,13 @@ class Constraint(ABC):  # noqa: B024 (a constraint overrides rows(), box() or bo
         """A yielding box only: tighten lb, ub (nv,) [rad/s] (its box) in place so that the
         command approaches ``target`` (nv,) [rad/s], what the stack sends without it, the way
         this constraint wants (the jerk limit: without overshooting it). Default: nothing."""
+        return None
+
+    def prepare(self, robot: RobotModel, dt: float) -> None:
+        """Compute, once, what depends only on the robot and the control period dt [s]:
+        :class:`taskqp.Controller` calls it when it is made, so that its first cycle does
+        not. A constraint must still work without it (computing the same on its first
+        cycle). Default: nothing."""
         return None
 
     def rehearse(self, state: CycleState) -> None:

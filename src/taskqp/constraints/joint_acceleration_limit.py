@@ -15,6 +15,7 @@ from ..kernels import kernel
 from .base import Constraint
 
 if TYPE_CHECKING:
+    from ..robot import RobotModel
     from ..state import CycleState
 
 
@@ -43,12 +44,18 @@ class JointAccelerationLimits(Constraint):
         accelerations("JointAccelerationLimits.a_max", self.a_max)
         self._a: tuple[int, NDArray[np.float64]] | None = None  # (id(robot), a_max per joint)
 
-    def box(self, state: CycleState, lb: NDArray[np.float64], ub: NDArray[np.float64]
-            ) -> None:
-        robot = state.robot
+    def prepare(self, robot: RobotModel, dt: float) -> None:
+        """The acceleration limit of each joint, for ``robot``."""
+        self._limits(robot)
+
+    def _limits(self, robot: RobotModel) -> NDArray[np.float64]:
         if self._a is None or self._a[0] != id(robot):  # per robot, once
             self._a = (id(robot), per_joint(self.a_max, robot))
-        _acceleration_box(state.qdot_prev, self._a[1], state.dt, lb, ub)
+        return self._a[1]
+
+    def box(self, state: CycleState, lb: NDArray[np.float64], ub: NDArray[np.float64]
+            ) -> None:
+        _acceleration_box(state.qdot_prev, self._limits(state.robot), state.dt, lb, ub)
 
 
 @kernel

@@ -15,6 +15,7 @@ from ..kernels import kernel
 from .base import Constraint
 
 if TYPE_CHECKING:
+    from ..robot import RobotModel
     from ..state import CycleState
 
 
@@ -75,9 +76,12 @@ class JointJerkLimits(Constraint):
              le=1.0)
         self._j: NDArray[np.float64] | None = None  # j_max per joint, made per robot
 
-    def box(self, state: CycleState, lb: NDArray[np.float64], ub: NDArray[np.float64]
-            ) -> None:
-        nv = state.robot.nv
+    def prepare(self, robot: RobotModel, dt: float) -> None:
+        """The jerk limit of each joint, for ``robot`` (a j_max of the wrong length is an
+        error here, when the controller is made)."""
+        self._limits(robot.nv)
+
+    def _limits(self, nv: int) -> NDArray[np.float64]:
         j = self._j
         if j is None or j.shape[0] != nv:  # per robot, once
             try:
@@ -86,6 +90,11 @@ class JointJerkLimits(Constraint):
                 raise ConfigError("JointJerkLimits.j_max", self.j_max,
                                   f"one jerk or {nv} (one per joint) [rad/s^3]") from None
             j = self._j = np.ascontiguousarray(j)
+        return j
+
+    def box(self, state: CycleState, lb: NDArray[np.float64], ub: NDArray[np.float64]
+            ) -> None:
+        j = self._limits(state.robot.nv)
         lbs, ubs = state.qdot_boxes if self.anticipate else (_NONE, _NONE)
         lbs_last, ubs_last = state.last_qdot_boxes
         _jerk_box(state.qdot_prev, state.accel_prev, j, float(self.share), state.dt, lbs, ubs,

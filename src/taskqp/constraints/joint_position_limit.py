@@ -16,6 +16,7 @@ from ..kernels import kernel
 from .base import Barrier, Constraint
 
 if TYPE_CHECKING:
+    from ..robot import RobotModel
     from ..state import CycleState
 
 
@@ -76,12 +77,19 @@ class JointPositionLimits(Barrier):
         h = np.concatenate([r.q_upper - self.margin - state.q, state.q - r.q_lower - self.margin])
         return h, np.vstack([-eye, eye]), None
 
+    def prepare(self, robot: RobotModel, dt: float) -> None:
+        """The acceleration limit of each joint, for ``robot``."""
+        self._limits(robot)
+
+    def _limits(self, robot: RobotModel) -> NDArray[np.float64]:
+        if self._a is None or self._a[0] != id(robot):  # per robot, once (zeros: no a_max)
+            self._a = (id(robot), per_joint(0.0 if self.a_max is None else self.a_max, robot))
+        return self._a[1]
+
     def box(self, state: CycleState, lb: NDArray[np.float64], ub: NDArray[np.float64]
             ) -> None:
         robot = state.robot
-        if self._a is None or self._a[0] != id(robot):  # per robot, once (zeros: no a_max)
-            self._a = (id(robot), per_joint(0.0 if self.a_max is None else self.a_max, robot))
-        a = self._a[1]
+        a = self._limits(robot)
         # infinite limits give -inf / +inf here, which leave the box as it is
         _position_box(state.q, robot.q_lower, robot.q_upper, float(self.margin),
                       self.rate(state.dt), state.qdot_prev, a, self.a_max is not None,

@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 if TYPE_CHECKING:
+    from ..robot import RobotModel
     from ..state import CycleState
 
 #: how one priority level fared this cycle:
@@ -76,6 +77,11 @@ class ModeController(Protocol):
     def solve(self, state: CycleState) -> Solution:
         """The command of this cycle; never raises on numerical trouble (non-finite numbers,
         a solver that fails), only on programming errors in tasks or constraints."""
+        ...
+
+    def prepare(self, robot: RobotModel, dt: float) -> None:
+        """Make, once, what depends only on the robot (buffers, constants): called when the
+        :class:`~taskqp.controller.Controller` is made, so that its first cycle does not."""
         ...
 
     def rehearse(self, state: CycleState) -> None:

@@ -26,6 +26,7 @@ from .base import LevelStatus, Solution, braked
 from .stacking import Level, stack_level
 
 if TYPE_CHECKING:
+    from ..robot import RobotModel
     from ..state import CycleState
 
 
@@ -52,16 +53,25 @@ class ProjectionController:
         self.damping, self.compensation, self.rcond = damping, compensation, rcond
         self._start: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
 
+    def prepare(self, robot: RobotModel, dt: float) -> None:
+        """The recursion's start (q_dot = 0, P = I) for the robot's nv."""
+        self._begin(robot.nv)
+
+    def _begin(self, nv: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        start = self._start
+        if start is None or len(start[0]) != nv:  # (read-only: _project makes new ones)
+            start = self._start = (np.zeros(nv), np.eye(nv))
+        return start
+
     def rehearse(self, state: CycleState) -> None:
         """Nothing: every cycle takes the same path (its one kernel runs in the first)."""
 
     def solve(self, state: CycleState) -> Solution:
         """The command q_dot (nv,) [rad/s]; zero when a task gave NaN or inf."""
         nv = state.robot.nv
-        if self._start is None or len(self._start[0]) != nv:  # read-only: _project makes new
-            self._start = (np.zeros(nv), np.eye(nv))
-        qdot = qdot_ff = self._start[0]
-        P = self._start[1]
+        start = self._begin(nv)
+        qdot = qdot_ff = start[0]
+        P = start[1]
         first = True
         feedforward = self.compensation == "feedforward"
         status: list[LevelStatus] = []
@@ -76,7 +86,7 @@ class ProjectionController:
             status.append("solved")
         if not math.isfinite(float(qdot @ qdot)):  # NaN or inf from a task: stand still
             return Solution(np.zeros(nv), braked(len(status)))
-        if qdot is self._start[0]:  # no rows at all: stand still (a new array)
+        if qdot is start[0]:  # no rows at all: stand still (a new array)
             return Solution(np.zeros(nv), tuple(status))
         return Solution(qdot, tuple(status))
 

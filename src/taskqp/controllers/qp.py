@@ -39,6 +39,7 @@ from .cascade import COMMAND, cascade, inside, lower_level, lower_rows, normal_e
 from .stacking import Level, stack_level
 
 if TYPE_CHECKING:
+    from ..robot import RobotModel
     from ..state import CycleState
 
 
@@ -106,6 +107,11 @@ class QPController:
         self._free = False  # whether last cycle's level 1 met every constraint unconstrained
         # DAQP's settings when the levels can be solved in one kernel (controllers.cascade)
         self._setting = backend.setting if isinstance(backend, DaqpBackend) else None
+
+    def prepare(self, robot: RobotModel, dt: float) -> None:
+        """The arrays that depend only on the robot's nv (:meth:`_setup`)."""
+        if self._nv != robot.nv:
+            self._setup(robot.nv)
 
     def _setup(self, nv: int) -> None:
         """Arrays that depend only on nv, made once."""

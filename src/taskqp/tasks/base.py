@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 from .. import checks
 
 if TYPE_CHECKING:
+    from ..robot import RobotModel
     from ..state import CycleState
 
 
@@ -85,6 +86,13 @@ class Task(ABC):
 
     def compute_feedforward(self, state: CycleState) -> NDArray[np.float64] | None:
         """v_ff (k,): how fast the task's target moves [task units/s]; None for zero."""
+        return None
+
+    def prepare(self, robot: RobotModel, dt: float) -> None:
+        """Compute, once, what depends only on the robot and the control period dt [s]:
+        :class:`taskqp.Controller` calls it when it is made, so that its first cycle does
+        not. A task must still work without it (computing the same on its first cycle, as
+        one used outside a Controller does). Default: nothing."""
         return None
 
     def compute_feedback(self, state: CycleState, error: NDArray[np.float64]

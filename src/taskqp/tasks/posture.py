@@ -15,6 +15,7 @@ from ..kernels import kernel
 from .base import Task, TaskTerm
 
 if TYPE_CHECKING:
+    from ..robot import RobotModel
     from ..state import CycleState
 
 
@@ -52,8 +53,11 @@ class Posture(Task):
                 raise ConfigError("Posture.target", self.target, "finite joint positions [rad]")
         real("Posture.gain", self.gain, "a finite rate >= 0 [1/s]", ge=0.0)
 
-    def _constants(self, state: CycleState) -> None:
-        robot = state.robot
+    def prepare(self, robot: RobotModel, dt: float) -> None:
+        """The reference posture, the joints' scales and the rows, for ``robot``."""
+        self._constants(robot)
+
+    def _constants(self, robot: RobotModel) -> None:
         if self._robot is robot:  # once per robot
             return
         if isinstance(self.target, str) and self.target == "center":
@@ -80,18 +84,18 @@ class Posture(Task):
         tests/tasks/test_posture.py)."""
         if type(self) is not Posture or state.read_only:
             return super().compute(state)
-        self._constants(state)
+        self._constants(state.robot)
         q_ref = state.q_start if self._q_ref is None else self._q_ref
         return TaskTerm(self._A, _pull(state.q, q_ref, self._scale, float(self.gain)))
 
     def compute_error(self, state: CycleState) -> NDArray[np.float64]:
         """(q - q_ref) / range (nq,), every joint counted alike."""
-        self._constants(state)
+        self._constants(state.robot)
         q_ref = state.q_start if self._q_ref is None else self._q_ref
         return self._scale * (state.q - q_ref)
 
     def compute_jacobian(self, state: CycleState) -> NDArray[np.float64]:
-        self._constants(state)
+        self._constants(state.robot)
         return self._A
 
 
@@ -116,8 +120,11 @@ class Damping(Task):
     def compute_error(self, state: CycleState) -> None:
         return None  # a velocity task: q_dot ~ 0
 
-    def compute_jacobian(self, state: CycleState) -> NDArray[np.float64]:
-        nv = state.robot.nv
+    def prepare(self, robot: RobotModel, dt: float) -> None:
+        """The rows, for ``robot``."""
+        self._rows(robot.nv)
+
+    def _rows(self, nv: int) -> NDArray[np.float64]:
         A = self._eye
         if A is None or A.shape[1] != nv:  # the same rows every cycle: made once
             A = self._eye = np.eye(nv)
@@ -125,6 +132,9 @@ class Damping(Task):
             self._zero = np.zeros(nv)
             self._zero.flags.writeable = False
         return A
+
+    def compute_jacobian(self, state: CycleState) -> NDArray[np.float64]:
+        return self._rows(state.robot.nv)
 
     def compute_feedforward(self, state: CycleState) -> NDArray[np.float64] | None:
         return self._zero  # q_dot ~ 0 (made once with the Jacobian)
