@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -118,12 +119,27 @@ def test_the_first_cycle_benchmark_writes_its_table(tmp_path):
     assert [ln.split(" | ")[0][2:] for ln in rows] == [
         "traditional_eq14", "paper_eq25", "paper_eq25_ee", "qp"]
     for ln in rows:
-        cells = [float(x) for x in ln.strip("| ").split(" | ")[1:]]
-        assert len(cells) == 5 and all(x > 0 for x in cells)
-        assert cells[4] == pytest.approx(cells[0] / cells[3], rel=0.02)
+        cells = ln.strip("| ").split(" | ")[1:]
+        first = [float(x) for x in cells[:5]]
+        assert len(cells) == 7 and all(x > 0 for x in first)
+        assert first[4] == pytest.approx(first[0] / first[3], rel=0.02)
+        assert cells[5:] == ["-", "-"]  # 12 cycles: no pair comes near in them
     bad = subprocess.run([sys.executable, "-m", "benchmarks.first_cycle", "--steps", "5"],
                          cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert bad.returncode == 2 and "--steps 5 --runs 20: expected --steps > 10" in bad.stderr
+
+
+def test_the_first_cycle_table_takes_the_first_near_cycle_and_the_ten_after_it():
+    from benchmarks.first_cycle import table
+
+    t = np.full(40, 10.0)
+    t[0], t[25] = 50.0, 30.0  # the first cycle; the first near one (index 25)
+    t[26:36] = 12.0
+    runs = {"a": [(t, 25), (t, 25), (t, -1)], "b": [(t, -1)], "c": [(t, 35)]}
+    rows = [ln for ln in table(runs, "h").splitlines() if ln.startswith("| ")][1:]
+    assert rows[0] == "| a | 50.0 | 10.0 | 10.0 | 10.0 | 5.00 | 30.0 | 12.0 |"
+    # no near cycle, or one without ten cycles after it: left out
+    assert rows[1].endswith("| - | - |") and rows[2].endswith("| - | - |")
 
 
 def test_the_first_run_timeline_reads_both_processes_logs(tmp_path):

@@ -12,6 +12,7 @@ from taskqp.constraints import (
     JointAccelerationLimits,
     JointJerkLimits,
     JointPositionLimits,
+    PseudoDistance,
 )
 from taskqp.controllers.projection import ProjectionController
 from taskqp.controllers.qp import QPController
@@ -19,7 +20,7 @@ from taskqp.errors import ConfigError
 from taskqp.tasks import Damping, Posture
 
 PREPARED = (Posture, Damping, JointPositionLimits, JointAccelerationLimits, JointJerkLimits,
-            taskqp.OutputGuard, QPController, ProjectionController)
+            PseudoDistance, taskqp.OutputGuard, QPController, ProjectionController)
 
 
 def _run(sc, stack, steps=40):
@@ -39,7 +40,7 @@ def test_prepared_components_give_the_commands_of_lazy_ones(paper, name, monkeyp
     prepared = _run(paper, taskqp.load_stack(name, paper))
     with monkeypatch.context() as m:
         for cls in PREPARED:
-            m.setattr(cls, "prepare", lambda self, robot, dt: None)
+            m.setattr(cls, "prepare", lambda self, state: None)
         lazy = _run(paper, taskqp.load_stack(name, paper))
     np.testing.assert_array_equal(prepared, lazy)
 
@@ -60,6 +61,8 @@ def test_a_new_controller_has_its_per_robot_constants_before_its_first_cycle(pap
     assert jerk._j is not None and jerk._j.shape == (robot.nv,)
     assert stack.guard is not None and stack.guard._key == (id(robot), paper.dt)
     assert isinstance(ctrl.mode, QPController) and ctrl.mode._nv == robot.nv
+    pd = next(c for c in comps if isinstance(c, PseudoDistance))
+    assert pd._checked is ctrl.state.field.margin_bounds(pd.margin)  # made, and checked
 
 
 def test_a_jerk_limit_of_the_wrong_length_fails_when_the_controller_is_made(paper):
@@ -67,4 +70,14 @@ def test_a_jerk_limit_of_the_wrong_length_fails_when_the_controller_is_made(pape
     stack = taskqp.Stack(mode="qp", levels=base.levels, guard=base.guard,
                          constraints=[*base.constraints, JointJerkLimits(j_max=(1.0, 2.0))])
     with pytest.raises(ConfigError, match=r"JointJerkLimits\.j_max.*7 \(one per joint\)"):
+        taskqp.Controller(stack, paper.robot, taskqp.World(paper.obstacles), paper.dt)
+
+
+def test_a_margin_beyond_the_activation_fails_when_the_controller_is_made(paper):
+    """Not mid-run, at the first cycle with a pair near an obstacle."""
+    base = taskqp.load_stack("qp", paper)
+    stack = taskqp.Stack(mode="qp", levels=base.levels, guard=base.guard,
+                         constraints=[PseudoDistance(margin=0.5, activation=3.0),
+                                      *base.constraints[1:]])
+    with pytest.raises(ConfigError, match=r"PseudoDistance\.margin.*lower the margin"):
         taskqp.Controller(stack, paper.robot, taskqp.World(paper.obstacles), paper.dt)

@@ -149,12 +149,13 @@ class Controller:
         self.mode = stack.mode_controller()
         self.guard = stack.guard
         self._fields = [c for c in stack.components() if isinstance(c, DynamicRepulsion)]
-        # what depends only on the robot and dt, made now rather than in the first cycle
-        # (a_max="robot" is searched here; a j_max of the wrong length fails here)
+        # what depends only on the robot, dt and the obstacles' shapes, made now rather than
+        # in the first cycle (a_max="robot" is searched here; a j_max of the wrong length, or
+        # a margin beyond the activation, fails here)
         for c in stack.components():
             if isinstance(c, (Task, Constraint, OutputGuard)):
-                c.prepare(robot, self.dt)
-        self.mode.prepare(robot, self.dt)
+                c.prepare(self.state)
+        self.mode.prepare(self.state)
         #: names of the stack's constraints (what ``StepResult.active`` can hold)
         self.constraint_names: tuple[str, ...] = tuple(dict.fromkeys(
             type(c).__name__ for c in stack.constraints))

@@ -70,10 +70,10 @@ class OutputGuard:
              "a finite tolerance >= 0 [rad]", ge=0.0)
         accelerations("OutputGuard.a_max", self.a_max, none_ok=True)
 
-    def prepare(self, robot: RobotModel, dt: float) -> None:
-        """What depends only on the robot and the control period dt [s], computed when a
+    def prepare(self, state: CycleState) -> None:
+        """What depends only on the robot and the control period, computed when a
         :class:`taskqp.Controller` is made (else on the first cycle)."""
-        self._constants_for(robot, float(dt))
+        self._constants_for(state.robot, state.dt)
 
     def _constants(self, state: CycleState) -> tuple[Any, ...]:
         if self._key == (id(state.robot), state.dt):

@@ -22,7 +22,6 @@ from numpy.typing import NDArray
 from .. import checks
 
 if TYPE_CHECKING:
-    from ..robot import RobotModel
     from ..state import CycleState
 
 
@@ -61,11 +60,11 @@ class Constraint(ABC):  # noqa: B024 (a constraint overrides rows(), box() or bo
         this constraint wants (the jerk limit: without overshooting it). Default: nothing."""
         return None
 
-    def prepare(self, robot: RobotModel, dt: float) -> None:
-        """Compute, once, what depends only on the robot and the control period dt [s]:
-        :class:`taskqp.Controller` calls it when it is made, so that its first cycle does
-        not. A constraint must still work without it (computing the same on its first
-        cycle). Default: nothing."""
+    def prepare(self, state: CycleState) -> None:
+        """Compute, once, what depends only on the robot, the control period and the
+        obstacles' shapes, when :class:`taskqp.Controller` is made (as
+        :meth:`taskqp.tasks.Task.prepare`: the cycle state before its first cycle). A
+        constraint must still work without it. Default: nothing."""
         return None
 
     def rehearse(self, state: CycleState) -> None:

@@ -44,9 +44,9 @@ class JointAccelerationLimits(Constraint):
         accelerations("JointAccelerationLimits.a_max", self.a_max)
         self._a: tuple[int, NDArray[np.float64]] | None = None  # (id(robot), a_max per joint)
 
-    def prepare(self, robot: RobotModel, dt: float) -> None:
-        """The acceleration limit of each joint, for ``robot``."""
-        self._limits(robot)
+    def prepare(self, state: CycleState) -> None:
+        """The acceleration limit of each joint, for the state's robot."""
+        self._limits(state.robot)
 
     def _limits(self, robot: RobotModel) -> NDArray[np.float64]:
         if self._a is None or self._a[0] != id(robot):  # per robot, once

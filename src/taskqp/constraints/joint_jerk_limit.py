@@ -15,7 +15,6 @@ from ..kernels import kernel
 from .base import Constraint
 
 if TYPE_CHECKING:
-    from ..robot import RobotModel
     from ..state import CycleState
 
 
@@ -76,10 +75,10 @@ class JointJerkLimits(Constraint):
              le=1.0)
         self._j: NDArray[np.float64] | None = None  # j_max per joint, made per robot
 
-    def prepare(self, robot: RobotModel, dt: float) -> None:
-        """The jerk limit of each joint, for ``robot`` (a j_max of the wrong length is an
-        error here, when the controller is made)."""
-        self._limits(robot.nv)
+    def prepare(self, state: CycleState) -> None:
+        """The jerk limit of each joint, for the state's robot (a j_max of the wrong length
+        is an error here, when the controller is made)."""
+        self._limits(state.robot.nv)
 
     def _limits(self, nv: int) -> NDArray[np.float64]:
         j = self._j

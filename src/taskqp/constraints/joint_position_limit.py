@@ -77,9 +77,9 @@ class JointPositionLimits(Barrier):
         h = np.concatenate([r.q_upper - self.margin - state.q, state.q - r.q_lower - self.margin])
         return h, np.vstack([-eye, eye]), None
 
-    def prepare(self, robot: RobotModel, dt: float) -> None:
-        """The acceleration limit of each joint, for ``robot``."""
-        self._limits(robot)
+    def prepare(self, state: CycleState) -> None:
+        """The acceleration limit of each joint, for the state's robot."""
+        self._limits(state.robot)
 
     def _limits(self, robot: RobotModel) -> NDArray[np.float64]:
         if self._a is None or self._a[0] != id(robot):  # per robot, once (zeros: no a_max)

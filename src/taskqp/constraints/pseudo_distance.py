@@ -129,6 +129,12 @@ class PseudoDistance(Barrier):
         self._lams = np.linspace(0.0, 1.0, int(self.points)) if self.points else np.zeros(0)
         self._checked: NDArray[np.float64] | None = None  # margin bounds known to fit below
 
+    def prepare(self, state: CycleState) -> None:
+        """Every pair's S bound for the state's field (:meth:`pair_bounds`), made and checked
+        when the controller is made: otherwise the first cycle with a pair near an obstacle
+        would make it, and a margin beyond the activation would fail there, mid-run."""
+        self.pair_bounds(state.field)
+
     def pair_bounds(self, field: PairField) -> NDArray[np.float64]:
         """(L, O) the S bound of every pair (made once per field and setting)."""
         if self.bound is not None:

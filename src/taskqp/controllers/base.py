@@ -14,7 +14,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 if TYPE_CHECKING:
-    from ..robot import RobotModel
     from ..state import CycleState
 
 #: how one priority level fared this cycle:
@@ -79,9 +78,10 @@ class ModeController(Protocol):
         a solver that fails), only on programming errors in tasks or constraints."""
         ...
 
-    def prepare(self, robot: RobotModel, dt: float) -> None:
+    def prepare(self, state: CycleState) -> None:
         """Make, once, what depends only on the robot (buffers, constants): called when the
-        :class:`~taskqp.controller.Controller` is made, so that its first cycle does not."""
+        :class:`~taskqp.controller.Controller` is made, with its cycle state before the first
+        cycle, so that the first cycle does not."""
         ...
 
     def rehearse(self, state: CycleState) -> None:

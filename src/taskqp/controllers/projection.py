@@ -26,7 +26,6 @@ from .base import LevelStatus, Solution, braked
 from .stacking import Level, stack_level
 
 if TYPE_CHECKING:
-    from ..robot import RobotModel
     from ..state import CycleState
 
 
@@ -53,9 +52,9 @@ class ProjectionController:
         self.damping, self.compensation, self.rcond = damping, compensation, rcond
         self._start: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
 
-    def prepare(self, robot: RobotModel, dt: float) -> None:
+    def prepare(self, state: CycleState) -> None:
         """The recursion's start (q_dot = 0, P = I) for the robot's nv."""
-        self._begin(robot.nv)
+        self._begin(state.robot.nv)
 
     def _begin(self, nv: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         start = self._start

@@ -39,7 +39,6 @@ from .cascade import COMMAND, cascade, inside, lower_level, lower_rows, normal_e
 from .stacking import Level, stack_level
 
 if TYPE_CHECKING:
-    from ..robot import RobotModel
     from ..state import CycleState
 
 
@@ -108,10 +107,10 @@ class QPController:
         # DAQP's settings when the levels can be solved in one kernel (controllers.cascade)
         self._setting = backend.setting if isinstance(backend, DaqpBackend) else None
 
-    def prepare(self, robot: RobotModel, dt: float) -> None:
+    def prepare(self, state: CycleState) -> None:
         """The arrays that depend only on the robot's nv (:meth:`_setup`)."""
-        if self._nv != robot.nv:
-            self._setup(robot.nv)
+        if self._nv != state.robot.nv:
+            self._setup(state.robot.nv)
 
     def _setup(self, nv: int) -> None:
         """Arrays that depend only on nv, made once."""

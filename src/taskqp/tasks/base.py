@@ -28,7 +28,6 @@ from numpy.typing import NDArray
 from .. import checks
 
 if TYPE_CHECKING:
-    from ..robot import RobotModel
     from ..state import CycleState
 
 
@@ -88,11 +87,13 @@ class Task(ABC):
         """v_ff (k,): how fast the task's target moves [task units/s]; None for zero."""
         return None
 
-    def prepare(self, robot: RobotModel, dt: float) -> None:
-        """Compute, once, what depends only on the robot and the control period dt [s]:
-        :class:`taskqp.Controller` calls it when it is made, so that its first cycle does
-        not. A task must still work without it (computing the same on its first cycle, as
-        one used outside a Controller does). Default: nothing."""
+    def prepare(self, state: CycleState) -> None:
+        """Compute, once, what depends only on the robot, the control period and the
+        obstacles' shapes: :class:`taskqp.Controller` calls it when it is made, with its
+        cycle state before the first cycle (``robot``, ``dt``, ``world``, ``field`` are set;
+        nothing of a cycle is, not even ``q``), so that the first cycle does not. A task must
+        still work without it (computing the same when first needed, as one used outside a
+        Controller does). Default: nothing."""
         return None
 
     def compute_feedback(self, state: CycleState, error: NDArray[np.float64]

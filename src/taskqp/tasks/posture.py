@@ -53,9 +53,9 @@ class Posture(Task):
                 raise ConfigError("Posture.target", self.target, "finite joint positions [rad]")
         real("Posture.gain", self.gain, "a finite rate >= 0 [1/s]", ge=0.0)
 
-    def prepare(self, robot: RobotModel, dt: float) -> None:
-        """The reference posture, the joints' scales and the rows, for ``robot``."""
-        self._constants(robot)
+    def prepare(self, state: CycleState) -> None:
+        """The reference posture, the joints' scales and the rows, for the state's robot."""
+        self._constants(state.robot)
 
     def _constants(self, robot: RobotModel) -> None:
         if self._robot is robot:  # once per robot
@@ -120,9 +120,9 @@ class Damping(Task):
     def compute_error(self, state: CycleState) -> None:
         return None  # a velocity task: q_dot ~ 0
 
-    def prepare(self, robot: RobotModel, dt: float) -> None:
-        """The rows, for ``robot``."""
-        self._rows(robot.nv)
+    def prepare(self, state: CycleState) -> None:
+        """The rows, for the state's robot."""
+        self._rows(state.robot.nv)
 
     def _rows(self, nv: int) -> NDArray[np.float64]:
         A = self._eye
