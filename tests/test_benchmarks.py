@@ -155,3 +155,21 @@ def test_the_first_run_timeline_reads_both_processes_logs(tmp_path):
     assert "1.00 -   3.00  ( 2.00 s)  m.outer" in text
     assert "3.50 -   4.00  ( 0.50 s)  m.b" in text
     assert "compiling 2.50 s" in text
+
+
+def test_the_instrumented_controller_prepares_the_inner_components():
+    """The tasks and constraints inside the timing wrappers are prepared too (the stack's
+    components include a wrapper's ``inner``): the instrumented runs' first cycle does the
+    work of a bare controller's first cycle."""
+    import taskqp
+    from benchmarks.timing import Clock, instrumented_controller
+    from taskqp.constraints import JointAccelerationLimits
+    from taskqp.tasks import Posture
+
+    sc = taskqp.load_scenario("paper_iiwa14")
+    stack = taskqp.load_stack("qp", sc)
+    instrumented_controller(sc, stack, Clock())
+    comps = list(stack.components())
+    assert next(c for c in comps if isinstance(c, Posture))._robot is sc.robot
+    acc = next(c for c in comps if isinstance(c, JointAccelerationLimits))
+    assert acc._a is not None and acc._a[0] == id(sc.robot)
