@@ -36,7 +36,6 @@ from .checks import accelerations, real
 from .kernels import kernel
 
 if TYPE_CHECKING:
-    from .robot import RobotModel
     from .state import CycleState
 
 
@@ -73,22 +72,18 @@ class OutputGuard:
     def prepare(self, state: CycleState) -> None:
         """What depends only on the robot and the control period, computed when a
         :class:`taskqp.Controller` is made (else on the first cycle)."""
-        self._constants_for(state.robot, state.dt)
+        self._constants(state)
 
     def _constants(self, state: CycleState) -> tuple[Any, ...]:
-        if self._key == (id(state.robot), state.dt):
-            return self._const
-        return self._constants_for(state.robot, state.dt)
-
-    def _constants_for(self, r: RobotModel, dt: float) -> tuple[Any, ...]:
         """What depends only on the robot and dt, computed once per (robot, dt)."""
-        key = (id(r), dt)
+        key = (id(state.robot), state.dt)
         if self._key != key:
+            r = state.robot
             a = np.zeros(r.nv) if self.a_max is None else per_joint(self.a_max, r)
             self._const = (np.ascontiguousarray(r.q_upper, dtype=float),
                            np.ascontiguousarray(r.q_lower, dtype=float),
                            self.velocity_scale * np.asarray(r.v_max, dtype=float), a,
-                           self.a_max is not None, float(dt),
+                           self.a_max is not None, float(state.dt),
                            float(self.position_tolerance))
             self._key = key
         return self._const

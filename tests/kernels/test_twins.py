@@ -67,6 +67,9 @@ def test_value_slope_minimiser_local_world(seed):
     d, rho, p = float(rng.uniform(0, 3)), float(rng.uniform(0.01, 1)), float(rng.uniform(0, 2))
     close(segment._ball_bound(d, rho, p), twins.ball_bound(d, rho, p))
     close(segment._ball_bound(d, rho, 2.0), twins.ball_bound(d, rho, 2.0))
+    for q in (p, 2.0):  # from the squares, inside and beyond the ball
+        for dd in (d, 0.5 * rho, 2.0 * rho):
+            close(segment._ball_bound_sq(dd * dd, 1.0 / rho**2, q), twins.ball_bound(dd, rho, q))
 
 
 def _balls(H, expo, quadric):
@@ -689,7 +692,8 @@ def test_brake_speed(a, room, dt):
 
 TESTED = {
     "segment._value", "segment._slope", "segment._minimiser", "segment._local",
-    "segment._world", "segment._ball_bound", "segment._pairs", "segment._points",
+    "segment._world", "segment._ball_bound", "segment._ball_bound_sq", "segment._pairs",
+    "segment._points",
     "state._points_and_jacobians",
     "tracking._feedback", "repulsion._field", "repulsion._adjustment", "pseudo_distance._barriers",
     "pseudo_distance._rows", "joint_velocity_limit._velocity_box",

@@ -361,6 +361,16 @@ def _ball_bound(d, rho, p):
 
 
 @kernel
+def _ball_bound_sq(d2, w, p):
+    """:func:`_ball_bound` from the squared distance d2 [m^2] and w = 1 / rho^2 [1/m^2]: no
+    square root, for a loop over many obstacles that rules most of them out."""
+    x2 = d2 * w
+    if x2 < 1.0 or p == 2.0:
+        return x2 - 1.0
+    return x2 ** (0.5 * p) - 1.0
+
+
+@kernel
 def _pairs(a, b, center, rotation, aligned, H, W, expo, quadric, bisection_steps, newton_steps,
            reach, ball, far, power, S, lam, point, grad, exact):
     """S (L, O), lambda* (L, O), closest point (L, O, 3), dS/dx there (L, O, 3) and exact
@@ -398,11 +408,7 @@ def _pairs(a, b, center, rotation, aligned, H, W, expo, quadric, bisection_steps
             e1 = max(lo1 - c1, 0.0, c1 - hi1)
             e2 = max(lo2 - c2, 0.0, c2 - hi2)
             d2 = e0 * e0 + e1 * e1 + e2 * e2
-            # the bound at the largest ball, in squares: (d / rho)^p - 1 (_ball_bound)
-            x2 = d2 * far[o]
-            bound = x2 - 1.0
-            if x2 > 1.0 and power[o] != 2.0:
-                bound = x2 ** (0.5 * power[o]) - 1.0
+            bound = _ball_bound_sq(d2, far[o], power[o])  # at the largest ball
             if bound >= reach:  # no link can come below reach: one bound for the column
                 for li in range(L):
                     S[li, o] = bound

@@ -15,7 +15,6 @@ from ..kernels import kernel
 from .base import Task, TaskTerm
 
 if TYPE_CHECKING:
-    from ..robot import RobotModel
     from ..state import CycleState
 
 
@@ -55,9 +54,10 @@ class Posture(Task):
 
     def prepare(self, state: CycleState) -> None:
         """The reference posture, the joints' scales and the rows, for the state's robot."""
-        self._constants(state.robot)
+        self._constants(state)
 
-    def _constants(self, robot: RobotModel) -> None:
+    def _constants(self, state: CycleState) -> None:
+        robot = state.robot
         if self._robot is robot:  # once per robot
             return
         if isinstance(self.target, str) and self.target == "center":
@@ -84,18 +84,18 @@ class Posture(Task):
         tests/tasks/test_posture.py)."""
         if type(self) is not Posture or state.read_only:
             return super().compute(state)
-        self._constants(state.robot)
+        self._constants(state)
         q_ref = state.q_start if self._q_ref is None else self._q_ref
         return TaskTerm(self._A, _pull(state.q, q_ref, self._scale, float(self.gain)))
 
     def compute_error(self, state: CycleState) -> NDArray[np.float64]:
         """(q - q_ref) / range (nq,), every joint counted alike."""
-        self._constants(state.robot)
+        self._constants(state)
         q_ref = state.q_start if self._q_ref is None else self._q_ref
         return self._scale * (state.q - q_ref)
 
     def compute_jacobian(self, state: CycleState) -> NDArray[np.float64]:
-        self._constants(state.robot)
+        self._constants(state)
         return self._A
 
 
@@ -122,9 +122,10 @@ class Damping(Task):
 
     def prepare(self, state: CycleState) -> None:
         """The rows, for the state's robot."""
-        self._rows(state.robot.nv)
+        self.compute_jacobian(state)
 
-    def _rows(self, nv: int) -> NDArray[np.float64]:
+    def compute_jacobian(self, state: CycleState) -> NDArray[np.float64]:
+        nv = state.robot.nv
         A = self._eye
         if A is None or A.shape[1] != nv:  # the same rows every cycle: made once
             A = self._eye = np.eye(nv)
@@ -132,9 +133,6 @@ class Damping(Task):
             self._zero = np.zeros(nv)
             self._zero.flags.writeable = False
         return A
-
-    def compute_jacobian(self, state: CycleState) -> NDArray[np.float64]:
-        return self._rows(state.robot.nv)
 
     def compute_feedforward(self, state: CycleState) -> NDArray[np.float64] | None:
         return self._zero  # q_dot ~ 0 (made once with the Jacobian)

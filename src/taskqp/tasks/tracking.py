@@ -11,7 +11,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..checks import real
 from ..errors import ConfigError
-from ..geometry.segment import _points  # (a kernel: the field's S at the end effector)
+from ..geometry.segment import (  # (kernels: the field's S at the end effector)
+    _ball_bound_sq,
+    _points,
+)
 from ..kernels import kernel
 from .base import Task, TaskTerm
 from .repulsion import DynamicRepulsion, _adjustment, _still
@@ -180,8 +183,9 @@ def _rows(x_ee, x_d, xd_dot, k0, k, cap):
     return xd_dot + _feedback(x_ee - x_d, k0, k, cap)
 
 
-#: the obstacle count above which _rows_field leaves the far ones out; below it, copying the
-#: near ones' rows of eleven arrays costs more than searching them all
+#: the obstacle count above which _rows_field leaves the far ones out; below it, searching
+#: them all is cheap, and copying the near ones' rows of eleven arrays saves little (a
+#: judgement, not a measured crossover)
 GATHER_FROM = 32
 
 
@@ -194,7 +198,7 @@ def _rows_field(x_ee, x_d, xd_dot, k0, k, cap, center, rotation, aligned, H, W, 
     velocity (eq. 20: S and dS/dx there of every obstacle inflated by link ``link``'s radius,
     as CycleState.ee_pseudo_distance, then DynamicRepulsion's _adjustment), b = their sum.
 
-    Among more than GATHER_FROM obstacles, one whose ball bound (segment._ball_bound) at the
+    Among more than GATHER_FROM obstacles, one whose ball bound (segment._ball_bound_sq) at the
     end effector is at least both ``reach`` and ``threshold`` is left out: its S there would
     be that bound, where the field is 0. The rest are few, and only they are searched."""
     nominal = xd_dot + _feedback(x_ee - x_d, k0, k, cap)
@@ -211,10 +215,8 @@ def _rows_field(x_ee, x_d, xd_dot, k0, k, cap, center, rotation, aligned, H, W, 
         n = 0
         for o in range(n_obs):
             r0, r1, r2 = x_ee[0] - center[o, 0], x_ee[1] - center[o, 1], x_ee[2] - center[o, 2]
-            x2 = (r0 * r0 + r1 * r1 + r2 * r2) / (ball[link, o] * ball[link, o])
-            bound = x2 - 1.0  # (d / rho)^p - 1 in squares, as _ball_bound
-            if x2 > 1.0 and power[o] != 2.0:
-                bound = x2 ** (0.5 * power[o]) - 1.0
+            rho = ball[link, o]
+            bound = _ball_bound_sq(r0 * r0 + r1 * r1 + r2 * r2, 1.0 / (rho * rho), power[o])
             if not bound >= cut:  # (NaN kept: the field then skips it, as it would)
                 near[n] = o
                 n += 1
