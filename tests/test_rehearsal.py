@@ -30,6 +30,9 @@ def signatures():
                     out[m.__name__ + "." + k] = len(v.signatures)
     return out
 
+if sys.argv[2:] == ["plan"]:  # every QP controller with its compiled plan on
+    from taskqp.controllers.qp import QPController
+    QPController.compiled_plan = True
 report = {}
 for scenario, stack in json.loads(sys.argv[1]):
     sc = load_scenario(scenario)
@@ -53,6 +56,16 @@ def test_no_cycle_compiles_or_loads_a_kernel_after_the_warm_up():
             ["paper_iiwa14", "paper_eq25"]]
     out = subprocess.run([sys.executable, "-c", PROGRAM, json.dumps(runs)], check=True,
                          capture_output=True, text=True, timeout=900)
+    report = json.loads(out.stdout.strip().splitlines()[-1])
+    assert report == {f"{a} {b}": [] for a, b in runs}
+
+
+def test_with_the_compiled_plan_no_cycle_compiles_a_kernel_after_the_warm_up():
+    """The same with the QP's compiled plan on (taskqp.controllers.plan): its kernel, and the
+    Python path's for the cycles that fall back to it, are there before the first cycle."""
+    runs = [["paper_iiwa14", "qp"], ["moving_sphere", "qp"], ["thrown_ball", "qp"]]
+    out = subprocess.run([sys.executable, "-c", PROGRAM, json.dumps(runs), "plan"],
+                         check=True, capture_output=True, text=True, timeout=900)
     report = json.loads(out.stdout.strip().splitlines()[-1])
     assert report == {f"{a} {b}": [] for a, b in runs}
 

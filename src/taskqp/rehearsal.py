@@ -41,6 +41,8 @@ def rehearse(ctrl: Any, q: NDArray[np.float64], target: Any = None) -> float:
     world.linear[:], world.angular[:] = ctrl.world.linear, ctrl.world.angular
     world.moving = ctrl.world.moving
     scratch = type(ctrl)(ctrl.stack, ctrl.robot, world, ctrl.dt)  # (no import: no cycle)
+    if hasattr(ctrl.mode, "compiled_plan"):  # the QP's plan on or off, as the caller's
+        scratch.mode.compiled_plan = ctrl.mode.compiled_plan
     dt = ctrl.dt
     scratch.step(q, 0.0, target)
     k = 1  # cycles run

@@ -40,6 +40,7 @@ from .stacking import Level, stack_level
 
 if TYPE_CHECKING:
     from ..state import CycleState
+    from .plan import QPPlan
 
 
 class QPController:
@@ -69,6 +70,12 @@ class QPController:
     #: DAQP and there is no time limit; False: level by level in Python, the kernel's twin
     #: (for a benchmark that captures each level's problem, or a debugger)
     compiled_cascade: bool = True
+    #: run a cycle of the shipped tasks and constraints in one kernel when the stack is made
+    #: of them (:mod:`~taskqp.controllers.plan`; the same commands to the bit, a median cycle
+    #: about 15 % shorter); off by default: the kernel costs numba about 6 s to compile, which
+    #: a first run after an install would pay (docs/benchmarks.md, "A compiled plan"). True on
+    #: the class, or on one controller's mode before its first cycle, turns it on
+    compiled_plan: bool = False
 
     def __init__(
         self,
@@ -106,11 +113,16 @@ class QPController:
         self._free = False  # whether last cycle's level 1 met every constraint unconstrained
         # DAQP's settings when the levels can be solved in one kernel (controllers.cascade)
         self._setting = backend.setting if isinstance(backend, DaqpBackend) else None
+        self._plan: QPPlan | None = None  # the stack's compiled cycle (prepare)
 
     def prepare(self, state: CycleState) -> None:
-        """The arrays that depend only on the robot's nv (:meth:`_setup`)."""
+        """The arrays that depend only on the robot's nv (:meth:`_setup`), and the stack's
+        compiled cycle when it has one (:func:`~taskqp.controllers.plan.build`)."""
+        from .plan import build  # (plan builds on this module's kernels)
+
         if self._nv != state.robot.nv:
             self._setup(state.robot.nv)
+        self._plan = build(self, state)
 
     def _setup(self, nv: int) -> None:
         """Arrays that depend only on nv, made once."""
@@ -183,6 +195,11 @@ class QPController:
         barriers and limits never give way to it; a cycle whose command changes little
         (most cycles of a smooth reference) solves once.
         """
+        plan = self._plan
+        if plan is not None and self.compiled_plan and self.compiled_cascade:
+            sol = plan.solve(state)
+            if sol is not None:
+                return sol
         start = self.clock()
         G, h, lb, ub = self.constraint_rows(state)
         n_levels = len(self.levels)
