@@ -173,3 +173,21 @@ def test_the_instrumented_controller_prepares_the_inner_components():
     assert next(c for c in comps if isinstance(c, Posture))._robot is sc.robot
     acc = next(c for c in comps if isinstance(c, JointAccelerationLimits))
     assert acc._a is not None and acc._a[0] == id(sc.robot)
+
+
+def test_the_plan_benchmark_writes_its_table(tmp_path):
+    """benchmarks.plan: the plan beside the Python path on each scene (their ratio the two
+    medians'), and a clear error for no runs."""
+    out = tmp_path / "plan.md"
+    r = subprocess.run([sys.executable, "-m", "benchmarks.plan", "--runs", "1", "--steps", "30",
+                        "--no-compile", "--out", str(out)], cwd=ROOT, capture_output=True,
+                       text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    rows = [ln for ln in out.read_text().splitlines() if ln.startswith("| ")][1:]
+    assert [ln.split(" | ")[0][2:] for ln in rows] == ["paper_iiwa14, qp", "panda_shelf, qp"]
+    for ln in rows:
+        on, off, ratio = (float(x) for x in ln.strip("| ").split(" | ")[1:])
+        assert on > 0 and off > 0 and ratio == pytest.approx(on / off, abs=2e-3)
+    bad = subprocess.run([sys.executable, "-m", "benchmarks.plan", "--runs", "0"], cwd=ROOT,
+                         capture_output=True, text=True, timeout=600)
+    assert bad.returncode == 2 and "--runs 0 and --steps 3000: expected both >= 1" in bad.stderr
