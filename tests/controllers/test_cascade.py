@@ -43,9 +43,7 @@ def _lockstep(sc, stack, steps):
     for k in range(steps):
         t = k * sc.dt
         for w in worlds:
-            for name, m in sc.motions.items():
-                p, R, v, om = m(t)
-                w.set_pose(name, p, R, linear=v, angular=om)
+            sc.move(w, t)
         a, b = fused.step(q, t, sc.reference), python.step(q, t, sc.reference)
         np.testing.assert_allclose(a.qdot, b.qdot, rtol=0, atol=1e-12, err_msg=f"cycle {k}")
         assert a.levels == b.levels and a.active == b.active, k

@@ -154,6 +154,12 @@ class Scenario:
                               f"points within the arm's reach ({reach:.3f} m from its first "
                               f"joint, {d[k]:.3f} m here)")
 
+    def move(self, world: World, t: float) -> None:
+        """Every moving obstacle of ``world`` to its pose and twist at time t [s]."""
+        for name, m in self.motions.items():
+            p, R, v, w = m(t)
+            world.set_pose(name, p, R, linear=v, angular=w)
+
     def obstacles_at(self, t: float) -> list[Hyperquadric]:
         """The obstacles at their poses at time t [s] (their motions applied)."""
         out = []

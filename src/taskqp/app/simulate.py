@@ -172,9 +172,7 @@ def warm_up_controller(ctrl: Controller, scenario: Scenario, say: bool = True) -
 def _move(world: World, scenario: Scenario, t: float, res: Result, k: int) -> None:
     """Every moving obstacle to its pose and twist at t; sample k of the result records the
     poses."""
-    for name, m in scenario.motions.items():
-        p, R, v, w = m(t)
-        world.set_pose(name, p, R, linear=v, angular=w)
+    scenario.move(world, t)
     if scenario.motions:
         res.obstacle_center[k], res.obstacle_rotation[k] = world.center, world.rotation
 
