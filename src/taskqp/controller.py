@@ -28,6 +28,8 @@ from numpy.typing import ArrayLike, NDArray
 from .checks import numbers
 from .constraints.base import Constraint
 from .controllers.base import LevelStatus
+from .controllers.plan import build as build_plan
+from .controllers.qp import QPController
 from .errors import ConfigError
 from .guard import OutputGuard
 from .robot import RobotModel
@@ -156,6 +158,8 @@ class Controller:
             if isinstance(c, (Task, Constraint, OutputGuard)):
                 c.prepare(self.state)
         self.mode.prepare(self.state)
+        if isinstance(self.mode, QPController):  # the stack's compiled cycle, if it has one
+            self.mode.plan = build_plan(self.mode, self.state)
         #: names of the stack's constraints (what ``StepResult.active`` can hold)
         self.constraint_names: tuple[str, ...] = tuple(dict.fromkeys(
             type(c).__name__ for c in stack.constraints))

@@ -25,7 +25,7 @@ def _lockstep(sc, stack, steps, monkeypatch):
     constraints seen binding in them)."""
     worlds = [taskqp.World(sc.obstacles_at(0.0)) for _ in range(2)]
     planned, python = (taskqp.Controller(stack, sc.robot, w, sc.dt) for w in worlds)
-    assert planned.mode._plan is not None, "the stack should have a plan"
+    assert planned.mode.plan is not None, "the stack should have a plan"
     planned.mode.compiled_plan = True
     assert not python.mode.compiled_plan  # (off by default)
     solved = [0]
@@ -94,13 +94,13 @@ def test_a_stack_the_plan_does_not_know_has_none():
 
     track = [Tracking(gain=constant_gain(5.0)), Damping(weight=1e-3)]
     known = [PseudoDistance(activation=3.0, margin=0.005), JointVelocityLimits()]
-    assert ctrl([track, [Posture()]], known).mode._plan is not None
-    assert ctrl([track, [MyPosture()]], known).mode._plan is None
-    assert ctrl([track], [*known, JointJerkLimits(j_max=1e4)]).mode._plan is None  # yields
-    assert ctrl([track], [*known, JointVelocityLimits(scale=0.5)]).mode._plan is None  # twice
+    assert ctrl([track, [Posture()]], known).mode.plan is not None
+    assert ctrl([track, [MyPosture()]], known).mode.plan is None
+    assert ctrl([track], [*known, JointJerkLimits(j_max=1e4)]).mode.plan is None  # yields
+    assert ctrl([track], [*known, JointVelocityLimits(scale=0.5)]).mode.plan is None  # twice
     strict = taskqp.Controller(Stack(mode="qp", levels=[track], constraints=known, guard=None),
                                robot, world, sc.dt, strict=True)
-    assert strict.mode._plan is None
+    assert strict.mode.plan is None
 
 
 def test_the_warm_up_runs_the_plan_of_a_controller_that_has_it_on(monkeypatch):

@@ -8,7 +8,8 @@ a dozen kernels and some 170 Python calls a cycle, which cost more than the arit
 velocity), :class:`~taskqp.tasks.Damping`, :class:`~taskqp.tasks.Posture`, the position,
 velocity and acceleration limits, :class:`~taskqp.constraints.PseudoDistance` and
 :class:`~taskqp.constraints.SelfCollision`, each of those classes itself, not a subclass --
-:func:`build` makes a :class:`QPPlan`, and each cycle :func:`_cycle` runs the boxes, the rows,
+:func:`build` makes a :class:`QPPlan` (:class:`taskqp.Controller` asks it when it is made),
+and each cycle :func:`_cycle` runs the boxes, the rows,
 the tasks, the cascade and the binding constraints in one call. It calls the very kernels the
 Python path calls, in the same order, on the same numbers, so the command is the Python path's
 to the last bit (``tests/controllers/test_plan.py`` holds the two to that on the shipped

@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -40,7 +40,6 @@ from .stacking import Level, stack_level
 
 if TYPE_CHECKING:
     from ..state import CycleState
-    from .plan import QPPlan
 
 
 class QPController:
@@ -113,16 +112,14 @@ class QPController:
         self._free = False  # whether last cycle's level 1 met every constraint unconstrained
         # DAQP's settings when the levels can be solved in one kernel (controllers.cascade)
         self._setting = backend.setting if isinstance(backend, DaqpBackend) else None
-        self._plan: QPPlan | None = None  # the stack's compiled cycle (prepare)
+        #: the stack's compiled cycle (a controllers.plan.QPPlan, which taskqp.Controller
+        #: makes when the stack has one; None: the Python path below)
+        self.plan: Any = None
 
     def prepare(self, state: CycleState) -> None:
-        """The arrays that depend only on the robot's nv (:meth:`_setup`), and the stack's
-        compiled cycle when it has one (:func:`~taskqp.controllers.plan.build`)."""
-        from .plan import build  # (plan builds on this module's kernels)
-
+        """The arrays that depend only on the robot's nv (:meth:`_setup`)."""
         if self._nv != state.robot.nv:
             self._setup(state.robot.nv)
-        self._plan = build(self, state)
 
     def _setup(self, nv: int) -> None:
         """Arrays that depend only on nv, made once."""
@@ -195,7 +192,7 @@ class QPController:
         barriers and limits never give way to it; a cycle whose command changes little
         (most cycles of a smooth reference) solves once.
         """
-        plan = self._plan
+        plan = self.plan
         if plan is not None and self.compiled_plan and self.compiled_cascade:
             sol = plan.solve(state)
             if sol is not None:
