@@ -32,6 +32,7 @@ from .controllers.plan import build as build_plan
 from .controllers.qp import QPController
 from .errors import ConfigError
 from .guard import OutputGuard
+from .kernels import kernel
 from .robot import RobotModel
 from .stack import reach_of
 from .state import CycleState
@@ -270,11 +271,26 @@ class Controller:
             rep = state.memoized(f)
             if rep is not None:
                 break
-        np.subtract(out, self._prev, out=self._acc)  # (a run starts at rest: prev = 0)
-        self._acc /= self.dt
-        self._prev[:] = out  # the controller's own copy: the caller may keep or change out
+        # the command's change, and the controller's own copy of it (the caller may keep or
+        # change out); a run starts at rest: prev = 0
+        if out.dtype == np.float64 and out.flags.c_contiguous and out.shape == self._prev.shape:
+            _advance(out, self._prev, self._acc, self.dt)
+        else:  # (a mode's own array of another type: numpy, no new kernel specialisation)
+            np.subtract(out, self._prev, out=self._acc)
+            self._acc /= self.dt
+            self._prev[:] = out
         state.finish()
         t2 = time.perf_counter()
         return StepResult(out, sol.status, sol.levels, sol.active, S_min, state.x_ee, x_d,
                           self._no_rep if rep is None else rep, corr, t2 - t0, t2 - t1,
                           sol.late, sol.unavoidable, sol.jerk_relaxed)
+
+
+@kernel
+def _advance(out, prev, acc, dt):
+    """acc = (out - prev) / dt, then prev = out (nv,), in place: the change of the command
+    [rad/s^2] and the command kept for the next cycle (one pass, where it was three numpy
+    calls)."""
+    for j in range(out.shape[0]):
+        acc[j] = (out[j] - prev[j]) / dt
+        prev[j] = out[j]

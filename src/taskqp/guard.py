@@ -101,8 +101,9 @@ class OutputGuard:
         """(the guarded command (nv,) [rad/s], the size of the correction [rad/s])."""
         q_hi, q_lo, v, a, has_a, dt, tol = self._constants(state)
         out = np.empty(len(v))
-        corr = _apply(np.asarray(state.q, dtype=float), np.asarray(state.qdot_prev, dtype=float),
-                      np.asarray(qdot, dtype=float), q_hi, q_lo, v, a, has_a, dt, tol, out)
+        # (state.q and qdot_prev are the controller's own float arrays)
+        corr = _apply(state.q, state.qdot_prev, np.asarray(qdot, dtype=float), q_hi, q_lo, v, a,
+                      has_a, dt, tol, out)
         return out, corr
 
 

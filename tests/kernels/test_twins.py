@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from taskqp import dense, guard, state
+from taskqp import controller, dense, guard, state
 from taskqp.constraints import joint_acceleration_limit as jal
 from taskqp.constraints import joint_jerk_limit as jjl
 from taskqp.constraints import joint_position_limit as jpl
@@ -174,6 +174,17 @@ def test_remember(seed, L, n_obs):
     last = np.full((L, n_obs), np.nan)
     state._remember(S, exact, last)
     close(last, np.where(exact, S, np.inf))
+
+
+@EX
+@given(seed=seeds, nv=st.integers(0, 9), dt=st.sampled_from([1e-3, 2e-3, 0.01]))
+def test_advance(seed, nv, dt):
+    rng = np.random.default_rng(seed)
+    out, prev = rng.normal(size=nv), rng.normal(size=nv)
+    acc, kept = np.full(nv, np.nan), prev.copy()
+    controller._advance(out, kept, acc, dt)
+    assert np.array_equal(acc, (out - prev) / dt)  # numpy's two steps, to the bit
+    assert np.array_equal(kept, out)
 
 
 # -- tasks ------------------------------------------------------------------------------------
@@ -722,6 +733,7 @@ TESTED = {
     "tracking._rows", "tracking._rows_field",
     "posture._pull",  # Posture's rows: the base's methods, tests/tasks/test_posture.py
     "plan._cycle",  # the QP's compiled plan: its Python path, tests/controllers/test_plan.py
+    "controller._advance",
 }
 
 
