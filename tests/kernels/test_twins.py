@@ -732,6 +732,7 @@ TESTED = {
     # Tracking's rows in one kernel: the base's methods, tests/tasks/test_tracking.py
     "tracking._rows", "tracking._rows_field",
     "posture._pull",  # Posture's rows: the base's methods, tests/tasks/test_posture.py
+    "link_avoidance._rows",  # LinkAvoidance's: the base's, tests/tasks/test_link_avoidance.py
     "plan._cycle",  # the QP's compiled plan: its Python path, tests/controllers/test_plan.py
     "controller._advance",
 }

@@ -11,7 +11,8 @@ from numpy.typing import NDArray
 
 from ..checks import real
 from ..errors import ConfigError
-from .base import Task
+from ..kernels import kernel
+from .base import Task, TaskTerm
 from .repulsion import DynamicRepulsion
 
 if TYPE_CHECKING:
@@ -98,6 +99,26 @@ class LinkAvoidance(Task):
         li, oi, S = state.closest_pair()
         return None if li < 0 or not self.active(S) else (li, oi, S)
 
+    def compute(self, state: CycleState) -> TaskTerm:
+        """The base's rows (J0, x0_dot, plus the field's adjustment when set) with J0 and
+        x0_dot in one kernel, :func:`_rows`, for this class itself outside a strict
+        controller; a subclass, whose methods may differ, takes the base's methods, its twin
+        (tests/tasks/test_link_avoidance.py)."""
+        if type(self) is not LinkAvoidance or state.read_only:
+            return super().compute(state)
+        pair = state.memo(self, self._closest)
+        if pair is None:
+            return TaskTerm(self._none(state.robot.nv), np.zeros(0))
+        li, oi, S = pair
+        p, w = state.pairs, state.world
+        J, b = _rows(state.J_a, state.J_b, p.lam, p.grad, p.point, w.center, w.linear,
+                     w.angular, li, oi, self.speed(S), bool(self.relative and w.moving))
+        if self.repulsion is not None:
+            adj = self.repulsion.adjustment(state)  # eq. 20: x_c = x0_dot + Delta x_adj
+            if adj is not None:
+                b = b + adj
+        return TaskTerm(J, b)
+
     def compute_error(self, state: CycleState) -> None:
         return None  # a velocity task: the closest point's velocity, no position error
 
@@ -139,3 +160,32 @@ class LinkAvoidance(Task):
             A = self._empty = np.zeros((0, nv))
             A.flags.writeable = False
         return A
+
+
+@kernel
+def _rows(J_a, J_b, lam, grad, point, center, linear, angular, li, oi, speed, relative):
+    """(J0 (3, nv), x0_dot (3,) [m/s]) of the pair (li, oi): the closest material point's
+    Jacobian at lambda* (eq. 13) and speed along n = grad S / |grad S| (eq. 23), plus the
+    obstacle surface's approach v_o . n when ``relative`` (LinkAvoidance's methods, in their
+    order of operations)."""
+    nv = J_a.shape[2]
+    t = lam[li, oi]
+    J = np.empty((3, nv))
+    for d in range(3):
+        for c in range(nv):
+            J[d, c] = (1.0 - t) * J_a[li, d, c] + t * J_b[li, d, c]
+    g0, g1, g2 = grad[li, oi, 0], grad[li, oi, 1], grad[li, oi, 2]
+    norm = max(math.sqrt(g0 * g0 + g1 * g1 + g2 * g2), 1e-12)
+    n0, n1, n2 = g0 / norm, g1 / norm, g2 / norm
+    if relative:  # the obstacle's surface coming at the point
+        r0 = point[li, oi, 0] - center[oi, 0]
+        r1 = point[li, oi, 1] - center[oi, 1]
+        r2 = point[li, oi, 2] - center[oi, 2]
+        w0, w1, w2 = angular[oi, 0], angular[oi, 1], angular[oi, 2]
+        v0 = linear[oi, 0] + (w1 * r2 - w2 * r1)
+        v1 = linear[oi, 1] + (w2 * r0 - w0 * r2)
+        v2 = linear[oi, 2] + (w0 * r1 - w1 * r0)
+        speed += max(0.0, v0 * n0 + v1 * n1 + v2 * n2)
+    b = np.empty(3)
+    b[0], b[1], b[2] = n0 * speed, n1 * speed, n2 * speed
+    return J, b
