@@ -83,7 +83,9 @@ class ProjectionController:
                                         0.0 if first else self.damping, self.rcond, feedforward)
             first = False
             status.append("solved")
-        if not math.isfinite(float(qdot @ qdot)):  # NaN or inf from a task: stand still
+        # NaN or inf from a task (or a command whose square overflows): stand still (a list's
+        # sum of squares: numpy's dot costs more on these few numbers)
+        if not math.isfinite(sum([v * v for v in qdot.tolist()])):
             return Solution(np.zeros(nv), braked(len(status)))
         if qdot is start[0]:  # no rows at all: stand still (a new array)
             return Solution(np.zeros(nv), tuple(status))
