@@ -429,7 +429,7 @@ class CycleState:
         if self.n_obstacles == 0:
             return -1, -1, np.inf
         S = self.pairs.S
-        flat = int(np.argmin(S))
+        flat = int(S.argmin())  # (the method: np.argmin wraps it in two Python calls)
         li, oi = divmod(flat, self.n_obstacles)
         return li, oi, float(S[li, oi])
 
