@@ -1,6 +1,6 @@
 """The QP's compiled plan (taskqp.controllers.plan) beside its Python path: the same stack on
-the same scene, one controller with ``mode.compiled_plan = True`` and one without, runs
-interleaved (plan, Python, plan, ...), each a closed-loop run from q0 with a new controller;
+the same scene, one controller with ``mode.compiled_plan = True`` and one without, each
+warmed up, runs interleaved (plan, Python, plan, ...), each a closed-loop run from q0 with a new controller;
 medians over every cycle of every run, and their ratio. Then what the plan's kernel costs to
 compile: the default stack's warm-up (``Controller.warm_up``, every path a cycle can take) in
 a new process with an empty numba cache (``NUMBA_CACHE_DIR`` a new folder, no precompile
@@ -42,6 +42,7 @@ def run(sc: taskqp.Scenario, stack: str, plan: bool, steps: int) -> np.ndarray:
     ctrl = taskqp.Controller(taskqp.load_stack(stack, sc), sc.robot, taskqp.World(sc.obstacles),
                              sc.dt)
     ctrl.mode.compiled_plan = plan
+    ctrl.warm_up(sc.q0, sc.reference)  # (a plan runs from its controller's warm-up on)
     q = sc.q0.copy()
     out = np.zeros(steps)
     for k in range(steps):

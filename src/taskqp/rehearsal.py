@@ -41,9 +41,31 @@ def rehearse(ctrl: Any, q: NDArray[np.float64], target: Any = None) -> float:
     world.linear[:], world.angular[:] = ctrl.world.linear, ctrl.world.angular
     world.moving = ctrl.world.moving
     scratch = type(ctrl)(ctrl.stack, ctrl.robot, world, ctrl.dt)  # (no import: no cycle)
-    if hasattr(ctrl.mode, "compiled_plan"):  # the QP's plan on or off, as the caller's
-        scratch.mode.compiled_plan = ctrl.mode.compiled_plan
+    plan: Any = getattr(ctrl.mode, "plan", None)
+    planned = plan is not None and bool(ctrl.mode.compiled_plan)
+    # the Python path first, all of it, then a QP's compiled plan (taskqp.controllers.plan),
+    # whose kernel links the Python path's: once, in a process whose cache held entries of
+    # several edits of the same files, the plan's kernel loaded first left a kernel it links
+    # failing at its first call from Python ("'descr' is NULL"; not seen again from a clean
+    # cache), and the Python path is what a cycle the plan does not cover runs
+    passes = (False, True) if planned else (False,)
+    for plan_on in passes:
+        if plan_on:
+            scratch.mode.compiled_plan = True
+            scratch.mode.plan.ready = True
+        _gaps(ctrl, scratch, world, q, target)
+        if not plan_on:
+            scratch.mode.rehearse(scratch.state)  # what the mode takes only now and then
+    if plan is not None and planned:
+        plan.ready = True  # the caller's controller: its plan may run now
+    return time.perf_counter() - t0
+
+
+def _gaps(ctrl: Any, scratch: Any, world: World, q: NDArray[np.float64], target: Any) -> None:
+    """``scratch``'s cycles at q: one, then two at each of :data:`GAPS` (still, approaching)
+    with the world's first obstacle brought in towards ``ctrl``'s longest link."""
     dt = ctrl.dt
+    scratch.reset()
     scratch.step(q, 0.0, target)
     k = 1  # cycles run
     if len(world) and len(ctrl.robot.capsules):
@@ -54,6 +76,7 @@ def rehearse(ctrl: Any, q: NDArray[np.float64], target: Any = None) -> float:
         name = world.names[0]
         shape = world.shapes[0]
         R = world.rotation[0].copy()
+        c0, lin0, ang0 = world.center[0].copy(), world.linear[0].copy(), world.angular[0].copy()
         reach = _reach(shape, R, -n)  # centre to surface, towards the link
         r = float(ctrl.robot.radii[link])
         for gap in GAPS:
@@ -62,8 +85,7 @@ def rehearse(ctrl: Any, q: NDArray[np.float64], target: Any = None) -> float:
                 world.set_pose(name, c, R, linear=-v * n, angular=np.zeros(3))
                 scratch.step(q, k * dt, target)
                 k += 1
-    scratch.mode.rehearse(scratch.state)  # what the mode takes only now and then
-    return time.perf_counter() - t0
+        world.set_pose(name, c0, R, linear=lin0, angular=ang0)  # (as the next pass found it)
 
 
 def _across(u: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -28,6 +28,7 @@ def _lockstep(sc, stack, steps, monkeypatch):
     assert planned.mode.plan is not None, "the stack should have a plan"
     planned.mode.compiled_plan = True
     assert not python.mode.compiled_plan  # (off by default)
+    planned.warm_up(sc.q0, sc.reference)  # (the plan runs from its warm-up on)
     solved = [0]
     real = plan.QPPlan.solve
 
@@ -103,9 +104,10 @@ def test_a_stack_the_plan_does_not_know_has_none():
     assert strict.mode.plan is None
 
 
-def test_the_warm_up_runs_the_plan_of_a_controller_that_has_it_on(monkeypatch):
-    """A plan turned on for one controller (its mode's flag, not the class's) is compiled by
-    that controller's warm-up, whose scratch controller then has it on too."""
+def test_the_plan_runs_from_the_warm_up_on(monkeypatch):
+    """A plan turned on for one controller (its mode's flag, not the class's) runs only once
+    that controller's warm-up has loaded the Python path's kernels; the warm-up's scratch
+    controller runs it too, after its Python path."""
     sc = taskqp.load_scenario("paper_iiwa14")
     ctrl = taskqp.Controller(taskqp.load_stack("qp", sc), sc.robot, taskqp.World(sc.obstacles),
                              sc.dt)
@@ -114,7 +116,61 @@ def test_the_warm_up_runs_the_plan_of_a_controller_that_has_it_on(monkeypatch):
     monkeypatch.setattr(plan.QPPlan, "solve", lambda self, state: calls.append(1) or real(
         self, state))
     ctrl.warm_up(sc.q0, sc.reference)
-    assert not calls  # off by default: the warm-up leaves it out
+    assert not calls and not ctrl.mode.plan.ready  # off by default: the warm-up leaves it out
     ctrl.mode.compiled_plan = True
+    ctrl.step(sc.q0, 0.0, sc.reference)
+    assert not calls  # not warmed up with the plan on: the Python path
     ctrl.warm_up(sc.q0, sc.reference)
+    assert calls and ctrl.mode.plan.ready
+    calls.clear()
+    ctrl.step(sc.q0, 0.0, sc.reference)
     assert calls
+
+
+# A fresh process, every kernel in numba's cache: a controller with the plan on, warmed up,
+# through the thrown ball (whose ladder cycles run the Python path); how many cycles the
+# plan solved and how many it left to the Python path.
+_FROM_CACHE = r"""
+import pinocchio as pin, taskqp
+from taskqp.controllers import plan
+from taskqp.controllers.qp import QPController
+QPController.compiled_plan = True
+counts = [0, 0]
+real = plan.QPPlan.solve
+def counted(self, state):
+    sol = real(self, state)
+    counts[sol is None] += 1
+    return sol
+plan.QPPlan.solve = counted
+sc = taskqp.load_scenario("thrown_ball")
+world = taskqp.World(sc.obstacles_at(0.0))
+ctrl = taskqp.Controller(taskqp.load_stack("qp", sc), sc.robot, world, sc.dt)
+ctrl.warm_up(sc.q0, sc.reference)
+counts[:] = [0, 0]
+q = sc.q0.copy()
+for k in range(sc.steps):
+    sc.move(world, k * sc.dt)
+    r = ctrl.step(q, k * sc.dt, sc.reference)
+    q = pin.integrate(sc.robot.model, q, r.qdot * sc.dt)
+print(*counts)
+"""
+
+
+def test_a_plan_loaded_from_the_cache_leaves_the_python_path_working():
+    """numba's cache, filled with the plan's kernel (this process's warm-up), then a fresh
+    process that loads it after the Python path's (its warm-up's order): the cycles the plan
+    leaves to the Python path (the thrown ball's ladder) run beside the plan's. (The order
+    is a precaution: taskqp.rehearsal says what was seen once the other way round.)"""
+    import subprocess
+    import sys
+
+    sc = taskqp.load_scenario("paper_iiwa14")
+    ctrl = taskqp.Controller(taskqp.load_stack("qp", sc), sc.robot, taskqp.World(sc.obstacles),
+                             sc.dt)
+    ctrl.mode.compiled_plan = True
+    ctrl.warm_up(sc.q0, sc.reference)  # (compiled and cached, or loaded)
+    out = subprocess.run([sys.executable, "-c", _FROM_CACHE], capture_output=True, text=True,
+                         timeout=900)
+    assert out.returncode == 0, out.stderr[-2000:]
+    solved, left = (int(x) for x in out.stdout.split()[-2:])
+    assert solved > 0 and left > 0, (solved, left)  # both paths ran

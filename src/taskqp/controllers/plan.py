@@ -102,6 +102,9 @@ class QPPlan:
         self.ends, self.kept = tuple(ends), tuple(kept)  # (the cascade's own types)
         self._none = np.zeros(nv)  # a stand-in for an absent component's per-joint array
         self._nv = nv
+        #: set by the controller's warm-up once the Python path's kernels are loaded: before
+        #: that the plan does not run (taskqp.rehearsal says why the order matters)
+        self.ready = False
 
     def solve(self, state: CycleState) -> Solution | None:
         """The cycle's Solution, or None when the Python path must run (module docstring)."""

@@ -71,9 +71,11 @@ class QPController:
     compiled_cascade: bool = True
     #: run a cycle of the shipped tasks and constraints in one kernel when the stack is made
     #: of them (:mod:`~taskqp.controllers.plan`; the same commands to the bit, a median cycle
-    #: about 15 % shorter); off by default: the kernel costs numba about 6 s to compile, which
-    #: a first run after an install would pay (docs/benchmarks.md, "A compiled plan"). True on
-    #: the class, or on one controller's mode before its first cycle, turns it on
+    #: 16-21 % shorter), from the controller's warm-up on (``Controller.warm_up``, which
+    #: loads the Python path's kernels first); off by default: the kernel costs numba about
+    #: 6 s to compile, which a first run after an install would pay (docs/benchmarks.md, "A
+    #: compiled plan"). True on the class, or on one controller's mode before its warm-up,
+    #: turns it on
     compiled_plan: bool = False
 
     def __init__(
@@ -193,7 +195,7 @@ class QPController:
         (most cycles of a smooth reference) solves once.
         """
         plan = self.plan
-        if plan is not None and self.compiled_plan and self.compiled_cascade:
+        if plan is not None and plan.ready and self.compiled_plan and self.compiled_cascade:
             sol = plan.solve(state)
             if sol is not None:
                 return sol
