@@ -1,10 +1,10 @@
 """The QP's compiled plan (taskqp.controllers.plan) beside its Python path: the same stack on
 the same scene, one controller with ``mode.compiled_plan = True`` and one without, each
-warmed up, runs interleaved (plan, Python, plan, ...), each a closed-loop run from q0 with a new controller;
-medians over every cycle of every run, and their ratio. Then what the plan's kernel costs to
-compile: the default stack's warm-up (``Controller.warm_up``, every path a cycle can take) in
-a new process with an empty numba cache (``NUMBA_CACHE_DIR`` a new folder, no precompile
-helper), with the plan and without, each compiling every kernel it calls.
+warmed up, runs interleaved (plan, Python, plan, ...), each a closed-loop run from q0 with a
+new controller; medians over every cycle of every run, and their ratio. Then what the plan's
+kernel costs to compile: the default stack's warm-up (``Controller.warm_up``, every path a
+cycle can take) in a new process with an empty numba cache (``NUMBA_CACHE_DIR`` a new folder,
+no precompile helper), with the plan and without, each compiling every kernel it calls.
 
     python -m benchmarks.plan [--runs 5] [--steps 3000] [--no-compile] [--out FILE]
 """
