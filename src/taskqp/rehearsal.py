@@ -56,7 +56,7 @@ def rehearse(ctrl: Any, q: NDArray[np.float64], target: Any = None) -> float:
         _gaps(ctrl, scratch, world, q, target)
         if not plan_on:
             scratch.mode.rehearse(scratch.state)  # what the mode takes only now and then
-    if plan is not None and planned:
+    if planned:
         plan.ready = True  # the caller's controller: its plan may run now
     return time.perf_counter() - t0
 

@@ -71,7 +71,6 @@ class QPPlan:
                  self_col: SelfCollision | None, tracking: Tracking, posture: Posture | None,
                  nv: int) -> None:
         self.ctrl = ctrl
-        self.boxes = boxes
         self.box_kinds = np.array([_box_kind(c) for c in boxes], dtype=np.int64)
         self.position = next((c for c in boxes if type(c) is JointPositionLimits), None)
         self.velocity = next((c for c in boxes if type(c) is JointVelocityLimits), None)
@@ -100,7 +99,15 @@ class QPPlan:
         self.task_kinds = np.array(kinds, dtype=np.int64)
         self.roots = np.array(roots, dtype=np.float64)
         self.ends, self.kept = tuple(ends), tuple(kept)  # (the cascade's own types)
-        self._none = np.zeros(nv)  # a stand-in for an absent component's per-joint array
+        # stand-ins for an absent component's arguments, made once
+        self._none = np.zeros(nv)
+        z2, z1 = _NO_LAST, _NO_STEP
+        self._no_pd = (z2, z2, np.zeros((0, 0, 3)), z2, 0.0, 1, z2, z2, z1, 0.0, z1, 0.0, 0.0,
+                       0.0, False, math.inf, z1, False)
+        self._no_sc = (False, z1, z1, z1, np.zeros((0, 3)), np.zeros(0, dtype=np.int64),
+                       np.zeros(0, dtype=np.int64), 0.0, 1, 0.0, z1, 0.0, 0.0, math.inf)
+        self._no_field = (math.inf, z2, z1, 0, np.zeros((0, 3)), np.zeros((0, 3)), 0.0, 0.0, 0.0,
+                          False, 0.0, 0.0)
         self._nv = nv
         #: set by the controller's warm-up once the Python path's kernels are loaded: before
         #: that the plan does not run (taskqp.rehearsal says why the order matters)
@@ -137,9 +144,7 @@ class QPPlan:
                        min(float(pd.points_zone), float(pd.activation)), bool(pd.points),
                        float(pairs.S_low), pd._lams, bool(pd.moving and w.moving))
         else:
-            z2 = _NO_LAST
-            pd_args = (z2, z2, np.zeros((0, 0, 3)), z2, 0.0, 1, z2, z2, _NO_STEP, 0.0,
-                       _NO_STEP, 0.0, 0.0, 0.0, False, math.inf, _NO_STEP, False)
+            pd_args = self._no_pd
         sc = self.self_col
         sp = robot.self_pairs
         if sc is not None and len(sp):
@@ -149,9 +154,7 @@ class QPPlan:
                        prev if sc.braking else _NO_STEP, float(sc.braking_share),
                        sc.rate(dt), float(p.low))
         else:
-            e1, e2, ei = np.zeros(0), np.zeros((0, 3)), np.zeros(0, dtype=np.int64)
-            sc_args = (False, e1, e1, e1, e2, ei, ei, 0.0, 1, 0.0, _NO_STEP, 0.0, 0.0,
-                       math.inf)
+            sc_args = self._no_sc
         gain = tr.gain
         cap = math.inf if tr.max_feedback is None else float(tr.max_feedback)
         if rep is not None:
@@ -160,8 +163,7 @@ class QPPlan:
                           float(rep.beta), float(rep.threshold), float(rep.min_S),
                           rep.cutoff == "smooth", float(rep.scale), float(rep.max_speed))
         else:
-            field_args = (math.inf, np.zeros((0, 0)), np.zeros(0), 0, np.zeros((0, 3)),
-                          np.zeros((0, 3)), 0.0, 0.0, 0.0, False, 0.0, 0.0)
+            field_args = self._no_field
         po = self.posture
         if po is not None:
             po._constants(state)
