@@ -55,23 +55,19 @@ def kernel(fn: F) -> F:
 _FROM = re.compile(r"^[ \t]*from[ \t]+(\.*)([\w.]*)[ \t]+import[ \t]+(\([^)]*\)|[^\n]*)", re.M)
 _IMPORT = re.compile(r"^[ \t]*import[ \t]+([\w.]+)", re.M)
 
-_digests: dict[str, str] = {}
-
-
+@functools.cache
 def dependency_digest(module: str) -> str:
     """A digest (hex) of the source files ``module`` depends on within its top-level package:
     its own, every package module it imports (a kernel may read their constants), and
     through each of those that defines kernels, that one's in turn (the code a kernel links).
     Read from disk once per module and process; a module not on disk gives ""."""
-    if module not in _digests:
-        files = sorted(_dependencies(module))
-        top = _file_of(module.split(".")[0])  # (None: then no files either)
-        h = hashlib.sha256()
-        for f in files:  # (paths within the package: the same digest wherever it lies)
-            rel = f.relative_to(top.parent).as_posix() if top is not None else ""
-            h.update(f"{rel}\0{_file_digest(f)}\0".encode())
-        _digests[module] = h.hexdigest() if files else ""
-    return _digests[module]
+    files = sorted(_dependencies(module))
+    top = _file_of(module.split(".")[0])  # (None: then no files either)
+    h = hashlib.sha256()
+    for f in files:  # (paths within the package: the same digest wherever it lies)
+        rel = f.relative_to(top.parent).as_posix() if top is not None else ""
+        h.update(f"{rel}\0{_file_digest(f)}\0".encode())
+    return h.hexdigest() if files else ""
 
 
 @functools.cache
@@ -95,13 +91,9 @@ def _dependencies(module: str) -> set[Path]:
             continue
         files.add(path)
         has_kernels, deps = _imports(name, top)
-        if name != module and not has_kernels:
-            continue  # imported for its names: its own imports link nothing into ours
-        for dep in deps:
-            path_dep = _file_of(dep)
-            if path_dep is not None:
-                files.add(path_dep)
-                todo.append(dep)
+        # a module without kernels is imported for its names: its imports link nothing in
+        if name == module or has_kernels:
+            todo.extend(deps)
     return files
 
 
@@ -126,8 +118,7 @@ def _imports(name: str, top: str) -> tuple[bool, frozenset[str]]:
         else:
             continue
         out.add(target)
-        for n in re.findall(r"[A-Za-z_]\w*", names.split("#")[0] if "(" not in names
-                            else re.sub(r"#[^\n]*", "", names)):
+        for n in re.findall(r"[A-Za-z_]\w*", re.sub(r"#[^\n]*", "", names)):
             out.add(f"{target}.{n}")
     for mod in _IMPORT.findall(text):
         if mod.split(".")[0] == top:

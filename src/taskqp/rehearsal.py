@@ -47,7 +47,8 @@ def rehearse(ctrl: Any, q: NDArray[np.float64], target: Any = None) -> float:
     # whose kernel links the Python path's: once, in a process whose cache held entries of
     # several edits of the same files, the plan's kernel loaded first left a kernel it links
     # failing at its first call from Python ("'descr' is NULL"; not seen again from a clean
-    # cache), and the Python path is what a cycle the plan does not cover runs
+    # cache; likely a stale cache, which taskqp.kernels now rules out), and the Python path
+    # is what a cycle the plan does not cover runs
     passes = (False, True) if planned else (False,)
     for plan_on in passes:
         if plan_on:
